@@ -1,0 +1,13 @@
+# The CLI: one file per command, registered in main.cpp.
+add_executable(sceneflow
+  main.cpp
+  cli_support.cpp
+)
+sceneflow_target_defaults(sceneflow)
+target_link_libraries(sceneflow PRIVATE sceneflow::core CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+  torch ${CMAKE_DL_LIBS})
+foreach(lib sceneflow_io sceneflow_data sceneflow_sim sceneflow_ops sceneflow_nn sceneflow_train sceneflow_report)
+  if(TARGET ${lib})
+    target_link_libraries(sceneflow PRIVATE ${lib})
+  endif()
+endforeach()

@@ -1,0 +1,73 @@
+#include "cli_support.hpp"
+
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <thread>
+
+namespace sceneflow::cli {
+
+void configure_threads(const GlobalOptions& options) {
+  int threads = options.threads;
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(threads);
+  // OpenBLAS runs its own thread pool beside LibTorch's OpenMP threads; both
+  // busy on two cores makes small GEMMs several times slower. LibTorch
+  // already parallelises over the batch, so BLAS runs single-threaded.
+  using SetThreads = void (*)(int);
+  if (auto set_blas = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set_blas(1);
+  }
+}
+
+std::string checked_device(const GlobalOptions& options) {
+  const std::string& d = options.device;
+  if (d == "cpu" || d == "cuda" || (d.rfind("cuda:", 0) == 0 && d.size() > 5 &&
+                                    d.find_first_not_of("0123456789", 5) == std::string::npos)) {
+    return d;
+  }
+  throw CLI::ValidationError("--device", "expected cpu, cuda or cuda:N, got '" + d + "'");
+}
+
+ProgressDisplay::ProgressDisplay(std::string label, const GlobalOptions& options)
+    : label_(std::move(label)),
+      enabled_(!options.quiet && (options.progress || isatty(fileno(stderr)) != 0)),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_ - std::chrono::seconds(1)) {}
+
+ProgressDisplay::~ProgressDisplay() { finish(); }
+
+void ProgressDisplay::update(std::int64_t done, std::int64_t total) {
+  if (!enabled_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (done < total && now - last_draw_ < std::chrono::milliseconds(200)) return;
+  last_draw_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+  std::string eta = "--:--";
+  if (rate > 0 && total >= done) {
+    const auto left = static_cast<long>((static_cast<double>(total - done)) / rate);
+    eta = fmt::format("{}:{:02d}", left / 60, left % 60);
+  }
+  const bool is_tty = isatty(fileno(stderr)) != 0;
+  fmt::print(stderr, "{}{}  {}/{}  {:.2f}/s  ETA {}{}", is_tty ? "\r\033[K" : "", label_, done, total, rate,
+             eta, is_tty ? "" : "\n");
+  std::fflush(stderr);
+  open_line_ = is_tty;
+}
+
+core::ProgressCallback ProgressDisplay::callback() {
+  return [this](std::int64_t done, std::int64_t total) { update(done, total); };
+}
+
+void ProgressDisplay::finish() {
+  if (open_line_) {
+    fmt::print(stderr, "\n");
+    open_line_ = false;
+  }
+}
+
+}  // namespace sceneflow::cli

@@ -1,0 +1,52 @@
+#pragma once
+// What every command shares: global options, thread setup, progress display.
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "sceneflow/core/progress.hpp"
+
+namespace sceneflow::cli {
+
+/// Options given before or after the command name.
+struct GlobalOptions {
+  int threads = 0;             ///< 0: all hardware threads
+  std::string device = "cpu";  ///< "cpu" or "cuda[:N]"
+  bool progress = false;       ///< show progress even when stderr is not a terminal
+  bool quiet = false;          ///< never show progress
+};
+
+/// Applies --threads to LibTorch (intra-op) and pins BLAS to one thread so
+/// that its own pool does not compete with LibTorch's.
+void configure_threads(const GlobalOptions& options);
+
+/// Checks --device and returns it in canonical form; throws CLI::ValidationError.
+std::string checked_device(const GlobalOptions& options);
+
+/// A one-line progress display on stderr: "label  37/120  4.1/s  ETA 0:20".
+/// Shown only on a terminal (or with --progress), never with --quiet.
+class ProgressDisplay {
+ public:
+  ProgressDisplay(std::string label, const GlobalOptions& options);
+  ~ProgressDisplay();
+  ProgressDisplay(const ProgressDisplay&) = delete;
+  ProgressDisplay& operator=(const ProgressDisplay&) = delete;
+
+  void update(std::int64_t done, std::int64_t total);
+  /// A callback for library functions that report progress.
+  core::ProgressCallback callback();
+  /// Ends the line (called by the destructor too).
+  void finish();
+
+ private:
+  std::string label_;
+  bool enabled_;
+  bool open_line_ = false;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_draw_;
+};
+
+}  // namespace sceneflow::cli

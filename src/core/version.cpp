@@ -1,0 +1,7 @@
+#include "sceneflow/core/version.hpp"
+
+namespace sceneflow::core {
+
+std::string version() { return SCENEFLOW_VERSION; }
+
+}  // namespace sceneflow::core
