@@ -10,7 +10,7 @@ function(sceneflow_add_test_suite name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
-    SCENEFLOW_TEST_DATA_DIR="${CMAKE_CURRENT_FUNCTION_LIST_DIR}/data")
+    SCENEFLOW_TEST_DATA_DIR="${CMAKE_CURRENT_FUNCTION_LIST_DIR}/fixtures")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
 endfunction()
 

@@ -35,6 +35,8 @@ struct FramePair {
   /// Per-point labels of frame 1, each of length N1: "ground", "object_id",
   /// "class", "occluded", "valid" (FlyingThings3D's valid_mask1), ...
   std::map<std::string, std::vector<std::int32_t>> labels;
+  /// Per-point labels of frame 2, each of length N2 (e.g. "ground").
+  std::map<std::string, std::vector<std::int32_t>> labels2;
 };
 
 /// Keeps the rows of `points` selected by `indices`, in that order.

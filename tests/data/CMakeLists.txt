@@ -1,0 +1,3 @@
+sceneflow_add_test_suite(test_data
+  SOURCES transforms_test.cpp
+  LIBS sceneflow::data)
