@@ -2,6 +2,8 @@
 add_executable(sceneflow
   main.cpp
   cli_support.cpp
+  info_command.cpp
+  convert_command.cpp
 )
 sceneflow_target_defaults(sceneflow)
 target_link_libraries(sceneflow PRIVATE sceneflow::core CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -8,6 +8,7 @@
 namespace sceneflow::cli {
 
 // Keep in the order `sceneflow --help` lists them.
-// (commands are added here as they land)
+void add_info_command(CLI::App& app, const GlobalOptions& global);
+void add_convert_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace sceneflow::cli

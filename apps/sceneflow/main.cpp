@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet,-q", global.quiet, "Never show progress");
   app.parse_complete_callback([&global] { cli::configure_threads(global); });
 
+  cli::add_info_command(app, global);
+  cli::add_convert_command(app, global);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,141 @@
+// End-to-end checks of the sceneflow executable: exit codes, one-line errors,
+// and the convert/info commands on files made here.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/scene_flow_npz.hpp"
+
+namespace sceneflow {
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+CliRun run(const std::string& args) {
+  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " " + args + " 2>&1";
+  CliRun result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/sceneflow_cli_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+core::FramePair labeled_pair(std::int64_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-5.f, 5.f);
+  core::FramePair pair;
+  pair.pos1.resize(n, 3);
+  pair.pos2.resize(n, 3);
+  pair.flow = core::Points(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) {
+    pair.pos1.row(i) << u(rng), u(rng), (i % 4 == 0) ? -1.73f : u(rng) * 0.2f;
+    pair.flow->row(i) << 0.5f, 0.f, 0.f;
+    pair.pos2.row(i) = pair.pos1.row(i) + pair.flow->row(i);
+  }
+  pair.labels["ground"].resize(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) pair.labels["ground"][static_cast<std::size_t>(i)] = i % 4 == 0;
+  pair.labels2["ground"] = pair.labels["ground"];
+  return pair;
+}
+
+TEST(Cli, VersionAndHelpExitZero) {
+  const CliRun version = run("--version");
+  EXPECT_EQ(version.code, 0);
+  EXPECT_NE(version.output.find("sceneflow "), std::string::npos);
+  for (const char* command : {"", "info ", "convert "}) {
+    EXPECT_EQ(run(std::string(command) + "--help").code, 0) << command;
+  }
+}
+
+TEST(Cli, UsageErrorsExitTwoWithOneLine) {
+  const CliRun no_command = run("");
+  EXPECT_EQ(no_command.code, 2);
+  const CliRun unknown = run("frobnicate");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.output.find("usage error"), std::string::npos);
+  const CliRun bad_threads = run("--threads -3 info x");
+  EXPECT_EQ(bad_threads.code, 2);
+  EXPECT_NE(bad_threads.output.find("--threads"), std::string::npos);
+}
+
+TEST(Cli, MissingFileIsARuntimeErrorNamingThePath) {
+  const std::string dir = temp_dir("missing");
+  const CliRun r = run("info " + dir + "/nothing.npz");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(dir + "/nothing.npz"), std::string::npos);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
+TEST(Cli, CorruptFileIsARuntimeErrorNamingThePath) {
+  const std::string dir = temp_dir("corrupt");
+  const std::string path = dir + "/scene.npz";
+  FILE* f = std::fopen(path.c_str(), "wb");
+  std::fputs("PK\x03\x04 definitely not a zip", f);
+  std::fclose(f);
+  const CliRun r = run("convert " + path + " " + dir + "/out.ply");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(path), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out.ply"));
+}
+
+TEST(Cli, ConvertRemovesGroundAndSubsamplesAPair) {
+  const std::string dir = temp_dir("convert_pair");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(400, 1));
+  const CliRun r = run("convert " + dir + "/scene.npz " + dir + "/out.npz --ground labels --subsample 64 --seed 3");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const core::FramePair out = io::read_kitti_sceneflow(dir + "/out.npz");
+  ASSERT_EQ(out.pos1.rows(), 64);
+  ASSERT_EQ(out.pos2.rows(), 64);
+  ASSERT_TRUE(out.flow.has_value());
+  for (Eigen::Index i = 0; i < out.pos1.rows(); ++i) {
+    EXPECT_GT(out.pos1(i, 2), -1.5f);  // ground (z = -1.73) removed
+    EXPECT_FLOAT_EQ((*out.flow)(i, 0), 0.5f);
+  }
+}
+
+TEST(Cli, ConvertWritesFrameOneWithFlowFieldsToPly) {
+  const std::string dir = temp_dir("convert_ply");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(50, 2));
+  const CliRun r = run("convert " + dir + "/scene.npz " + dir + "/frame1.ply");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const core::PointCloud cloud = io::read_cloud(dir + "/frame1.ply");
+  EXPECT_EQ(cloud.size(), 50);
+  ASSERT_EQ(cloud.fields.count("flow_x"), 1u);
+  EXPECT_FLOAT_EQ(cloud.fields.at("flow_x")[7], 0.5f);
+  const CliRun info = run("info " + dir + "/frame1.ply");
+  EXPECT_EQ(info.code, 0);
+  EXPECT_NE(info.output.find("50 points"), std::string::npos);
+}
+
+TEST(Cli, ConvertRejectsBadGroundMethod) {
+  const std::string dir = temp_dir("bad_ground");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(10, 3));
+  const CliRun r = run("convert " + dir + "/scene.npz " + dir + "/o.npz --ground plane");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--ground"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sceneflow
