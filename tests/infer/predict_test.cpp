@@ -1,0 +1,165 @@
+#include "sceneflow/infer/predict.hpp"
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "nn/small_model.hpp"
+#include "sceneflow/core/error.hpp"
+
+namespace sceneflow::infer {
+namespace {
+
+core::Points random_cloud(std::int64_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-4.f, 4.f);
+  core::Points p(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) p.row(i) << u(rng), u(rng), 0.25f * u(rng);
+  return p;
+}
+
+core::FramePair moved_pair(std::int64_t n1, std::int64_t n2, std::uint64_t seed) {
+  core::FramePair pair;
+  pair.pos1 = random_cloud(n1, seed);
+  pair.pos2 = random_cloud(n2, seed + 1);
+  return pair;
+}
+
+nn::FlowNet3D small_model() {
+  nn::FlowNet3D model(test::small_options());
+  test::randomize_batch_norm(model, 5);
+  model->eval();
+  return model;
+}
+
+// Independent reference for one window: centre on the mean of the whole frame-1
+// cloud and run the network directly.
+at::Tensor reference_window(nn::FlowNet3D& model, const core::FramePair& pair, std::int64_t start1,
+                            std::int64_t start2, std::int64_t n) {
+  at::NoGradGuard no_grad;
+  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
+  core::Points a = pair.pos1.middleRows(start1, n), b = pair.pos2.middleRows(start2, n);
+  a.rowwise() -= mean.transpose();
+  b.rowwise() -= mean.transpose();
+  const auto ta = at::from_blob(a.data(), {1, n, 3}, at::kFloat).clone();
+  const auto tb = at::from_blob(b.data(), {1, n, 3}, at::kFloat).clone();
+  return model->forward(ta, tb)[0];
+}
+
+void expect_rows_match(const core::Points& flow, std::int64_t first, const at::Tensor& reference) {
+  for (std::int64_t i = 0; i < reference.size(0); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_NEAR(flow(first + i, c), reference[i][c].item<float>(), 1e-4f) << "point " << first + i;
+    }
+  }
+}
+
+TEST(PredictFlow, ChunksMatchDirectRunsAndDropTheTail) {
+  nn::FlowNet3D model = small_model();
+  const core::FramePair pair = moved_pair(300, 280, 1);
+  InferenceOptions options;
+  options.protocol = Protocol::kChunks;
+  options.num_points = 128;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  // Windows [0,128) and [128,256) fit in both clouds; [256,300) is the dropped tail.
+  for (std::int64_t i = 0; i < 300; ++i) EXPECT_EQ(p.predicted[static_cast<std::size_t>(i)], i < 256) << i;
+  expect_rows_match(p.flow, 0, reference_window(model, pair, 0, 0, 128));
+  expect_rows_match(p.flow, 128, reference_window(model, pair, 128, 128, 128));
+}
+
+TEST(PredictFlow, ChunksAllCoversTheTailWithAnEndAlignedWindow) {
+  nn::FlowNet3D model = small_model();
+  const core::FramePair pair = moved_pair(300, 280, 2);
+  InferenceOptions options;
+  options.protocol = Protocol::kChunksAll;
+  options.num_points = 128;
+  options.batch_size = 2;  // the three windows run as a batch of 2 and a batch of 1
+  const FlowPrediction p = predict_flow(model, pair, options);
+  for (auto v : p.predicted) EXPECT_EQ(v, 1);
+  const at::Tensor tail = reference_window(model, pair, 300 - 128, 280 - 128, 128);
+  // Points 256..299 come from the last window (their rows 84..127 in it).
+  expect_rows_match(p.flow, 256, tail.slice(0, 256 - (300 - 128)));
+  expect_rows_match(p.flow, 0, reference_window(model, pair, 0, 0, 128));
+}
+
+TEST(PredictFlow, InterpolationGivesEveryPointAFlowAndExactValuesAtSampledPoints) {
+  nn::FlowNet3D model = small_model();
+  const core::FramePair pair = moved_pair(400, 350, 3);
+  InferenceOptions options;
+  options.num_points = 128;
+  options.sampling = Sampling::kRandom;
+  options.seed = 17;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  for (auto v : p.predicted) EXPECT_EQ(v, 1);
+  EXPECT_TRUE(p.flow.allFinite());
+
+  // Reference: the same random draws, the network run directly on the sampled points; a sampled point is at
+  // distance 0 from itself, so interpolation must return the network's value there.
+  std::mt19937_64 rng(17);
+  const data::Indices idx1 = data::random_subsample(400, 128, rng);
+  const data::Indices idx2 = data::random_subsample(350, 128, rng);
+  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
+  core::Points a = core::select_rows(pair.pos1, idx1), b = core::select_rows(pair.pos2, idx2);
+  a.rowwise() -= mean.transpose();
+  b.rowwise() -= mean.transpose();
+  at::NoGradGuard no_grad;
+  const at::Tensor direct = model->forward(at::from_blob(a.data(), {1, 128, 3}, at::kFloat).clone(),
+                                           at::from_blob(b.data(), {1, 128, 3}, at::kFloat).clone())[0];
+  for (std::size_t i = 0; i < idx1.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_NEAR(p.flow(idx1[i], c), direct[static_cast<std::int64_t>(i)][c].item<float>(), 1e-4f);
+    }
+  }
+}
+
+TEST(PredictFlow, GroundGetsTheRigidMotionOfTheRest) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(256, 256, 4);
+  pair.labels["ground"].assign(256, 0);
+  pair.labels2["ground"].assign(256, 0);
+  for (int i = 0; i < 256; i += 8) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
+  InferenceOptions options;
+  options.protocol = Protocol::kChunksAll;
+  options.num_points = 128;
+  options.ground.method = data::GroundRemoval::kLabels;
+  const FlowPrediction rigid = predict_flow(model, pair, options);
+  for (int i = 0; i < 256; ++i) EXPECT_EQ(rigid.ground[static_cast<std::size_t>(i)], i % 8 == 0);
+
+  std::vector<std::int64_t> rest, ground;
+  for (std::int64_t i = 0; i < 256; ++i) (i % 8 == 0 ? ground : rest).push_back(i);
+  const core::Points from = core::select_rows(pair.pos1, rest);
+  const RigidMotion motion = fit_rigid_motion(from, from + core::select_rows(rigid.flow, rest));
+  const core::Points g = core::select_rows(pair.pos1, ground);
+  const core::Points expected = motion.apply(g) - g;
+  EXPECT_TRUE(core::select_rows(rigid.flow, ground).isApprox(expected, 1e-4f));
+
+  options.ground_flow = GroundFlow::kZero;
+  const FlowPrediction zero = predict_flow(model, pair, options);
+  EXPECT_TRUE(core::select_rows(zero.flow, ground).isZero());
+}
+
+TEST(FitRigidMotion, RecoversRotationAndTranslation) {
+  const core::Points from = random_cloud(50, 9);
+  const Eigen::Matrix3f r = Eigen::AngleAxisf(0.3f, Eigen::Vector3f(0.2f, 0.1f, 1.f).normalized()).toRotationMatrix();
+  RigidMotion truth;
+  truth.rotation = r;
+  truth.translation = Eigen::Vector3f(1.f, -2.f, 0.5f);
+  const RigidMotion fitted = fit_rigid_motion(from, truth.apply(from));
+  EXPECT_TRUE(fitted.rotation.isApprox(r, 1e-4f));
+  EXPECT_TRUE(fitted.translation.isApprox(truth.translation, 1e-4f));
+}
+
+TEST(PredictFlow, EmptyFrameAndBadProtocolAreErrors) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(100, 100, 5);
+  pair.pos2.resize(0, 3);
+  EXPECT_THROW(predict_flow(model, pair, InferenceOptions{}), core::Error);
+  EXPECT_THROW(parse_protocol("windows"), core::ConfigError);
+  EXPECT_EQ(parse_protocol("chunks-all"), Protocol::kChunksAll);
+}
+
+}  // namespace
+}  // namespace sceneflow::infer
