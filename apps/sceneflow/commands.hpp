@@ -10,5 +10,7 @@ namespace sceneflow::cli {
 // Keep in the order `sceneflow --help` lists them.
 void add_info_command(CLI::App& app, const GlobalOptions& global);
 void add_convert_command(CLI::App& app, const GlobalOptions& global);
+void add_infer_command(CLI::App& app, const GlobalOptions& global);
+void add_simulate_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace sceneflow::cli

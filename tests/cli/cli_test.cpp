@@ -11,7 +11,10 @@
 #include <random>
 #include <string>
 
+#include "nn/small_model.hpp"
 #include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/npy.hpp"
+#include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
 
 namespace sceneflow {
@@ -135,6 +138,38 @@ TEST(Cli, ConvertRejectsBadGroundMethod) {
   const CliRun r = run("convert " + dir + "/scene.npz " + dir + "/o.npz --ground plane");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("--ground"), std::string::npos);
+}
+
+TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
+  const std::string dir = temp_dir("infer");
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, dir + "/model.pt");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 4));
+  const CliRun r = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --protocol chunks-all -o " +
+                       dir + "/flow.npy");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("EPE3D"), std::string::npos);
+  const io::NpyArray flow = io::read_npy(dir + "/flow.npy");
+  EXPECT_EQ(flow.shape, (std::vector<std::int64_t>{300, 3}));
+
+  const CliRun ply = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 -o " + dir + "/f.ply");
+  ASSERT_EQ(ply.code, 0) << ply.output;
+  const core::PointCloud cloud = io::read_cloud(dir + "/f.ply");
+  EXPECT_EQ(cloud.size(), 300);
+  EXPECT_EQ(cloud.fields.count("red"), 1u);
+  EXPECT_EQ(cloud.fields.count("flow_z"), 1u);
+}
+
+TEST(Cli, InferRejectsACorruptModelFile) {
+  const std::string dir = temp_dir("infer_bad_model");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 5));
+  FILE* f = std::fopen((dir + "/model.pt").c_str(), "wb");
+  std::fputs("not a model", f);
+  std::fclose(f);
+  const CliRun r = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(dir + "/model.pt"), std::string::npos);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
 }
 
 }  // namespace

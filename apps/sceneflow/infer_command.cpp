@@ -1,0 +1,210 @@
+// `sceneflow infer`: scene flow for every point of the first frame of a pair,
+// from a model file; metrics when ground truth is at hand.
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/infer/predict.hpp"
+#include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/arrays.hpp"
+#include "sceneflow/io/npy.hpp"
+#include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/metrics/flow_metrics.hpp"
+#include "sceneflow/nn/allocator.hpp"
+#include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/viz/flow_colour.hpp"
+
+namespace sceneflow::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct InferArgs {
+  std::string model;
+  std::vector<std::string> inputs;
+  std::string output;
+  std::string gt;
+  std::string protocol = "interpolate";
+  std::int64_t num_points = 2048;
+  std::string sampling = "fps";
+  std::int64_t batch_size = 8;
+  std::string ground = "none";
+  float height_threshold = -1.4f;
+  std::string ground_flow = "rigid";
+  std::uint64_t seed = 0;
+  bool drop_non_finite = false;
+};
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void write_prediction(const std::string& path, const core::FramePair& pair, const infer::FlowPrediction& p) {
+  if (ends_with(path, ".npy")) {
+    io::write_npy(path, io::array_from_points(p.flow));
+    return;
+  }
+  if (!ends_with(path, ".ply")) throw core::FileError(path, "output must end in .npy (flow [N1,3]) or .ply");
+  core::PointCloud cloud;
+  cloud.xyz = pair.pos1;
+  const char* names[] = {"flow_x", "flow_y", "flow_z"};
+  for (int c = 0; c < 3; ++c) {
+    auto& field = cloud.fields[names[c]];
+    field.resize(static_cast<std::size_t>(p.flow.rows()));
+    for (Eigen::Index i = 0; i < p.flow.rows(); ++i) field[static_cast<std::size_t>(i)] = p.flow(i, c);
+  }
+  const auto colours = viz::flow_colours(p.flow);
+  const char* channels[] = {"red", "green", "blue"};
+  for (int c = 0; c < 3; ++c) {
+    auto& field = cloud.fields[channels[c]];
+    field.resize(colours.size());
+    for (std::size_t i = 0; i < colours.size(); ++i) field[i] = colours[i][static_cast<std::size_t>(c)];
+  }
+  io::write_cloud(path, cloud);
+}
+
+// Scored points: those the network predicted, ground excluded (ground truth of
+// removed ground is not what the paper scores).
+metrics::FlowErrorSums score(const core::FramePair& pair, const infer::FlowPrediction& p) {
+  std::vector<std::uint8_t> mask(p.predicted.size());
+  for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = p.predicted[i] && !p.ground[i];
+  return metrics::flow_error_sums(p.flow, *pair.flow, &mask);
+}
+
+void print_metrics(const std::string& label, const metrics::FlowErrorSums& s) {
+  fmt::print("{}: EPE3D {:.4f} m  ACC(0.05) {:.2f}%  ACC(0.1) {:.2f}%  Outliers {:.2f}%  ({} points)\n", label,
+             s.epe(), 100 * s.acc_strict_rate(), 100 * s.acc_relaxed_rate(), 100 * s.outlier_rate(), s.count);
+}
+
+infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOptions& global) {
+  infer::InferenceOptions o;
+  o.protocol = infer::parse_protocol(a.protocol, "--protocol");
+  o.num_points = a.num_points;
+  o.sampling = infer::parse_sampling(a.sampling, "--sampling");
+  o.batch_size = a.batch_size;
+  o.seed = a.seed;
+  o.ground.method = data::parse_ground_removal(a.ground, "--ground");
+  o.ground.height_threshold = a.height_threshold;
+  o.ground_flow = infer::parse_ground_flow(a.ground_flow, "--ground-flow");
+  o.device = checked_device(global);
+  return o;
+}
+
+void run_infer(const InferArgs& a, const GlobalOptions& global) {
+  const infer::InferenceOptions options = inference_options(a, global);
+  nn::configure_allocator();
+  nn::FlowNet3D model = nn::load_model(a.model);
+  io::ReadOptions read;
+  read.drop_non_finite = a.drop_non_finite;
+
+  // A folder of pair files: batch mode, one output per pair in --out (a folder).
+  if (a.inputs.size() == 1 && fs::is_directory(a.inputs[0])) {
+    std::vector<std::string> files;
+    for (const auto& entry : fs::directory_iterator(a.inputs[0])) {
+      if (entry.is_regular_file() && entry.path().extension() == ".npz") files.push_back(entry.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw core::FileError(a.inputs[0], "no .npz pair files in the folder");
+    if (!a.output.empty()) fs::create_directories(a.output);
+    metrics::FlowErrorSums total;
+    bool labeled = false;
+    ProgressDisplay progress("infer", global);
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      const core::FramePair pair = io::read_pair(files[i], read);
+      const infer::FlowPrediction p = infer::predict_flow(model, pair, options);
+      if (!a.output.empty()) {
+        write_prediction((fs::path(a.output) / fs::path(files[i]).stem()).string() + ".npy", pair, p);
+      }
+      if (pair.flow) {
+        labeled = true;
+        total.add(score(pair, p));
+      }
+      progress.update(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(files.size()));
+    }
+    progress.finish();
+    if (labeled) print_metrics(fmt::format("{} pairs", files.size()), total);
+    return;
+  }
+
+  core::FramePair pair;
+  if (a.inputs.size() == 1) {
+    pair = io::read_pair(a.inputs[0], read);
+  } else if (a.inputs.size() == 2) {
+    pair.pos1 = io::read_cloud(a.inputs[0], read).xyz;
+    pair.pos2 = io::read_cloud(a.inputs[1], read).xyz;
+  } else {
+    throw CLI::ValidationError("inputs", "give one pair file, two sweeps, or one folder of pair files");
+  }
+  if (!a.gt.empty()) {
+    pair.flow = io::points_from_array(io::read_npy(a.gt), a.gt, "flow");
+    if (pair.flow->rows() != pair.pos1.rows()) {
+      throw core::FileError(a.gt, fmt::format("has {} flow rows but the first frame has {} points",
+                                              pair.flow->rows(), pair.pos1.rows()));
+    }
+  }
+  const infer::FlowPrediction p = infer::predict_flow(model, pair, options);
+  std::int64_t predicted = 0;
+  for (auto v : p.predicted) predicted += v;
+  fmt::print("{} points at t, {} at t+1: flow for {} points ({})\n", pair.pos1.rows(), pair.pos2.rows(), predicted,
+             infer::to_string(options.protocol));
+  if (!a.output.empty()) {
+    write_prediction(a.output, pair, p);
+    fmt::print("wrote {}\n", a.output);
+  }
+  if (pair.flow) print_metrics("metrics", score(pair, p));
+}
+
+}  // namespace
+
+void add_infer_command(CLI::App& app, const GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("infer", "Estimate the scene flow of every point of frame t");
+  auto a = std::make_shared<InferArgs>();
+  cmd->add_option("--model,-m", a->model, "Model file (from `sceneflow train`, or models/*.pt)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("inputs", a->inputs,
+                  "A pair file (.npz, KITTI or FlyingThings layout), two sweeps (t and t+1, any format), "
+                  "or a folder of pair files (batch mode)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--out,-o", a->output,
+                  "Output: .npy (flow [N1,3]) or .ply (frame t with flow_x/y/z and flow colours); a folder in "
+                  "batch mode");
+  cmd->add_option("--gt", a->gt, "Ground-truth flow [N1,3] (.npy) for two-sweep input; pair files carry their own")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--protocol", a->protocol,
+                  "interpolate (subsample, predict, interpolate to all points), chunks (the authors' "
+                  "consecutive windows, tail dropped) or chunks-all (windows covering every point)")
+      ->check(CLI::IsMember({"interpolate", "chunks", "chunks-all"}))
+      ->capture_default_str();
+  cmd->add_option("--num-points", a->num_points, "Points per frame the network sees")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--sampling", a->sampling, "Subsampling for --protocol interpolate: fps or random")
+      ->check(CLI::IsMember({"fps", "random"}))
+      ->capture_default_str();
+  cmd->add_option("--batch-size", a->batch_size, "Windows per forward pass (chunk protocols)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--ground", a->ground, "Remove ground before inference: none, height, ransac or labels")
+      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
+      ->capture_default_str();
+  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m, sensor frame) for --ground height")
+      ->capture_default_str();
+  cmd->add_option("--ground-flow", a->ground_flow,
+                  "Flow given to removed ground points: rigid (motion fitted to the rest) or zero")
+      ->check(CLI::IsMember({"rigid", "zero"}))
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
+  cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
+  cmd->callback([a, &global] { run_infer(*a, global); });
+}
+
+}  // namespace sceneflow::cli

@@ -1,0 +1,6 @@
+add_library(sceneflow_viz
+  flow_colour.cpp
+)
+add_library(sceneflow::viz ALIAS sceneflow_viz)
+sceneflow_target_defaults(sceneflow_viz)
+target_link_libraries(sceneflow_viz PUBLIC sceneflow::core)

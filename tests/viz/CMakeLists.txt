@@ -1,0 +1,3 @@
+sceneflow_add_test_suite(test_viz
+  SOURCES flow_colour_test.cpp
+  LIBS sceneflow::viz)
