@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev libnanoflann-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
   libzip-dev zlib1g-dev
-  libcairo2-dev libpng-dev
+  libcairo2-dev libpng-dev fonts-dejavu-core
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 if [[ "${SCENEFLOW_WITH_FUZZERS:-0}" == 1 ]]; then
