@@ -5,13 +5,16 @@ add_executable(sceneflow
   info_command.cpp
   convert_command.cpp
   infer_command.cpp
+  render_command.cpp
   simulate_command.cpp
+  train_command.cpp
+  eval_command.cpp
 )
 sceneflow_target_defaults(sceneflow)
 target_link_libraries(sceneflow PRIVATE sceneflow::core CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   torch ${CMAKE_DL_LIBS})
 foreach(lib sceneflow_io sceneflow_data sceneflow_sim sceneflow_ops sceneflow_nn sceneflow_metrics sceneflow_infer
-    sceneflow_viz sceneflow_train sceneflow_report)
+    sceneflow_viz sceneflow_losses sceneflow_train sceneflow_eval sceneflow_report)
   if(TARGET ${lib})
     target_link_libraries(sceneflow PRIVATE ${lib})
   endif()

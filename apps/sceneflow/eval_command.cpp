@@ -1,0 +1,197 @@
+// `sceneflow eval`: the standard scene-flow metrics of a model (and of the zero-flow and ICP baselines) over a
+// labeled dataset, per point and per scene, all / moving / static points; a table and optionally JSON.
+
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/eval/evaluate.hpp"
+#include "sceneflow/io/atomic_file.hpp"
+#include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/nn/allocator.hpp"
+#include "sceneflow/nn/model_file.hpp"
+
+namespace sceneflow::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string dataset;
+  std::vector<std::string> models;
+  std::vector<std::string> baselines;
+  std::string protocol = "chunks";
+  std::int64_t num_points = 2048;
+  std::string sampling = "fps";
+  std::int64_t batch_size = 8;
+  std::string ground = "auto";
+  float height_threshold = -1.4f;
+  float moving_threshold = 0.05f;
+  std::string json;
+  bool per_scene = false;
+  std::uint64_t seed = 0;
+  bool drop_non_finite = false;
+  std::int64_t limit = 0;
+};
+
+struct Method {
+  std::string name;
+  std::string kind;
+  eval::Predictor predictor;
+};
+
+// "auto": the stored ground mask when the dataset has one (the paper's pre-processing), else none.
+data::GroundRemovalOptions ground_options(const EvalArgs& a, const std::string& first_file) {
+  data::GroundRemovalOptions g;
+  g.height_threshold = a.height_threshold;
+  if (a.ground == "auto") {
+    const core::FramePair pair = io::read_pair(first_file);
+    const bool labeled = pair.labels.count("ground") > 0 && pair.labels2.count("ground") > 0;
+    g.method = labeled ? data::GroundRemoval::kLabels : data::GroundRemoval::kNone;
+  } else {
+    g.method = data::parse_ground_removal(a.ground, "--ground");
+  }
+  return g;
+}
+
+std::string percent(double rate) { return fmt::format("{:.2f}", 100 * rate); }
+
+void print_row(const std::string& method, const std::string& subset, const eval::SubsetSummary& s) {
+  const auto& p = s.per_point;
+  fmt::print("{:<24} {:<7} {:>9}  {:>8.4f} {:>9} {:>8} {:>8}   {:>6}  {:>8.4f} {:>9} {:>8} {:>8}\n", method, subset,
+             p.count, p.epe(), percent(p.acc_strict_rate()), percent(p.acc_relaxed_rate()), percent(p.outlier_rate()),
+             s.scenes, s.scene_epe, percent(s.scene_acc_strict), percent(s.scene_acc_relaxed),
+             percent(s.scene_outliers));
+}
+
+void run_eval(const EvalArgs& a, const GlobalOptions& global) {
+  if (a.models.empty() && a.baselines.empty()) {
+    throw CLI::ValidationError("--model", "give a model (--model) and/or a baseline (--baseline zero|icp)");
+  }
+  std::vector<std::string> files = eval::list_pair_files(a.dataset);
+  if (a.limit > 0 && static_cast<std::int64_t>(files.size()) > a.limit) files.resize(static_cast<std::size_t>(a.limit));
+  const data::GroundRemovalOptions ground = ground_options(a, files.front());
+  infer::InferenceOptions inference;
+  inference.protocol = infer::parse_protocol(a.protocol, "--protocol");
+  inference.num_points = a.num_points;
+  inference.sampling = infer::parse_sampling(a.sampling, "--sampling");
+  inference.batch_size = a.batch_size;
+  inference.seed = a.seed;
+  inference.ground = ground;
+  inference.device = checked_device(global);
+  nn::configure_allocator();
+
+  std::vector<Method> methods;
+  for (const std::string& path : a.models) {
+    nn::FlowNet3D model = nn::load_model(path);
+    if (model->options().sa1().npoint() > a.num_points) {
+      throw CLI::ValidationError("--num-points", fmt::format("{} is below the model's sa1.npoint ({}) for {}",
+                                                             a.num_points, model->options().sa1().npoint(), path));
+    }
+    methods.push_back({path, "model", eval::model_predictor(model, inference)});
+  }
+  for (const std::string& b : a.baselines) {
+    if (b == "zero") {
+      methods.push_back({"zero flow", "zero", eval::zero_flow_predictor(ground)});
+    } else {
+      methods.push_back({"ICP rigid", "icp", eval::icp_predictor(ground)});
+    }
+  }
+  eval::EvalOptions options;
+  options.moving_threshold = a.moving_threshold;
+  options.drop_non_finite = a.drop_non_finite;
+
+  nlohmann::json out = {{"dataset", a.dataset},
+                        {"pairs", files.size()},
+                        {"protocol", a.protocol},
+                        {"num_points", a.num_points},
+                        {"ground", data::to_string(ground.method)},
+                        {"moving_threshold", a.moving_threshold},
+                        {"methods", nlohmann::json::array()}};
+  std::vector<eval::EvalResult> results;
+  for (const Method& m : methods) {
+    ProgressDisplay progress("eval " + fs::path(m.name).filename().string(), global);
+    results.push_back(eval::evaluate(files, m.predictor, options, progress.callback()));
+    progress.finish();
+    nlohmann::json j = results.back().to_json(a.per_scene || !a.json.empty());
+    j["name"] = m.name;
+    j["kind"] = m.kind;
+    out["methods"].push_back(j);
+  }
+
+  fmt::print("{}: {} pairs, protocol {} (N = {}), ground {}, moving threshold {} m\n", a.dataset, files.size(),
+             a.protocol, a.num_points, data::to_string(ground.method), a.moving_threshold);
+  fmt::print("{:<24} {:<7} {:>9}  {:>8} {:>9} {:>8} {:>8}   {:>6}  {:>8} {:>9} {:>8} {:>8}\n", "", "", "per point",
+             "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %", "scenes", "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    const std::string name = methods[i].kind == "model" ? fs::path(methods[i].name).filename().string() : methods[i].name;
+    print_row(name, "all", r.all);
+    if (r.split_scenes > 0) {
+      print_row("", "moving", r.moving);
+      print_row("", "static", r.statics);
+    }
+  }
+  if (a.per_scene) {
+    for (std::size_t i = 0; i < methods.size(); ++i) {
+      for (const auto& s : results[i].scenes) {
+        fmt::print("{:<24} {:<24} {:>7} points  EPE3D {:.4f}  ACC(0.05) {}%  moving EPE3D {:.4f} ({} points)\n",
+                   fs::path(methods[i].name).filename().string(), s.name, s.all.count, s.all.epe(),
+                   percent(s.all.acc_strict_rate()), s.moving.epe(), s.moving.count);
+      }
+    }
+  }
+  if (!a.json.empty()) {
+    const std::string text = out.dump(2) + "\n";
+    io::write_file_atomically(a.json, std::vector<std::uint8_t>(text.begin(), text.end()));
+    fmt::print("wrote {}\n", a.json);
+  }
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app, const GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("eval", "Scene-flow metrics of models and baselines over a labeled dataset");
+  auto a = std::make_shared<EvalArgs>();
+  cmd->add_option("dataset", a->dataset,
+                  "Folder of labeled .npz pair files (or a nuscenes-like split with ground_truth/ folders)")
+      ->required();
+  cmd->add_option("--model,-m", a->models, "Model file to evaluate (repeatable)")->check(CLI::ExistingFile);
+  cmd->add_option("--baseline", a->baselines, "Trivial baseline to include: zero (zero flow) or icp (rigid ICP)")
+      ->check(CLI::IsMember({"zero", "icp"}));
+  cmd->add_option("--protocol", a->protocol,
+                  "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
+                  "subsample, predict, interpolate) or chunks-all (windows covering every point)")
+      ->check(CLI::IsMember({"chunks", "interpolate", "chunks-all"}))
+      ->capture_default_str();
+  cmd->add_option("--num-points", a->num_points, "Points per frame the network sees (match the training N)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--sampling", a->sampling, "Subsampling for --protocol interpolate: fps or random")
+      ->check(CLI::IsMember({"fps", "random"}))
+      ->capture_default_str();
+  cmd->add_option("--batch-size", a->batch_size, "Windows per forward pass")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--ground", a->ground,
+                  "Ground removal: auto (the stored mask when there is one, else none), labels, height, ransac, none")
+      ->check(CLI::IsMember({"auto", "labels", "height", "ransac", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")->capture_default_str();
+  cmd->add_option("--moving-threshold", a->moving_threshold,
+                  "Moving/static split without \"moving\" labels: flow this far (m) from the fitted ego motion")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
+  cmd->add_flag("--per-scene", a->per_scene, "Also print one line per scene");
+  cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", a->seed, "Seed of random sampling (--sampling random)")->capture_default_str();
+  cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
+  cmd->callback([a, &global] { run_eval(*a, global); });
+}
+
+}  // namespace sceneflow::cli
