@@ -1,0 +1,3 @@
+sceneflow_add_test_suite(test_report
+  SOURCES analysis_test.cpp
+  LIBS sceneflow::report)
