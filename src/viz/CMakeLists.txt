@@ -2,6 +2,7 @@ add_library(sceneflow_viz
   flow_colour.cpp
   plot.cpp
   png_surface.cpp
+  render.cpp
 )
 add_library(sceneflow::viz ALIAS sceneflow_viz)
 sceneflow_target_defaults(sceneflow_viz)

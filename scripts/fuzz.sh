@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (fuzz/) with clang in build-fuzz/ and runs each
+# for FUZZ_SECONDS seconds (default 60), then prints executions/s and findings
+# per target. Not part of CI.
+#
+#   scripts/fuzz.sh                      all targets, 60 s each
+#   FUZZ_SECONDS=300 scripts/fuzz.sh ply pcd
+#
+# Findings (crash-*, leak-*, timeout-*, oom-* inputs) land in
+# build-fuzz/fuzz-artifacts/<target>/; the growing corpus in
+# build-fuzz/fuzz-corpus/<target>/ (seeded from fuzz/corpus/<target>/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${FUZZ_SECONDS:-60}
+build=${FUZZ_BUILD_DIR:-build-fuzz}
+jobs=${FUZZ_JOBS:-2}
+targets=("$@")
+if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin); fi
+
+generator=()
+if [[ ! -f "$build/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
+CC=clang CXX=clang++ cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DSCENEFLOW_BUILD_FUZZERS=ON -DSCENEFLOW_BUILD_TESTS=OFF -DSCENEFLOW_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build" --parallel "$jobs" --target "${targets[@]/#/fuzz_}"
+
+summary=()
+status=0
+for target in "${targets[@]}"; do
+  corpus="$build/fuzz-corpus/$target"
+  artifacts="$build/fuzz-artifacts/$target"
+  log="$build/fuzz-$target.log"
+  mkdir -p "$corpus" "$artifacts"
+  echo "== fuzz_$target for ${seconds}s"
+  set +e
+  "$build/fuzz/fuzz_$target" "$corpus" "fuzz/corpus/$target" -max_total_time="$seconds" -timeout=10 \
+    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" >"$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
+  findings=$(find "$artifacts" -type f | wc -l)
+  summary+=("$(printf '%-6s %12s %10s %8s %9s %4s' "$target" "${runs:-?}" "${rate:-?}" "${cov:-?}" "$findings" "$rc")")
+  if [[ $rc -ne 0 || $findings -ne 0 ]]; then
+    status=1
+    echo "   finding(s) in $artifacts (log: $log)"
+    grep -m3 -E 'ERROR|SUMMARY|terminate|deadly' "$log" | sed 's/^/   /' || true
+  fi
+done
+
+echo
+printf '%-6s %12s %10s %8s %9s %4s\n' target executions exec/s coverage findings rc
+printf '%s\n' "${summary[@]}"
+exit $status

@@ -1,0 +1,16 @@
+find_package(ZLIB REQUIRED)
+sceneflow_add_test_suite(test_io
+  SOURCES
+    io_test_support.cpp
+    atomic_file_test.cpp
+    cloud_file_test.cpp
+    flyingthings_npz_test.cpp
+    npy_test.cpp
+    npz_test.cpp
+    pair_file_test.cpp
+    pcd_test.cpp
+    ply_test.cpp
+    raw_sweeps_test.cpp
+    scene_flow_npz_test.cpp
+    sequence_test.cpp
+  LIBS sceneflow::io ZLIB::ZLIB)
