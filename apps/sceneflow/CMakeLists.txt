@@ -6,6 +6,7 @@ add_executable(sceneflow
   convert_command.cpp
   infer_command.cpp
   render_command.cpp
+  reproduce_command.cpp
   simulate_command.cpp
   train_command.cpp
   eval_command.cpp
