@@ -1,10 +1,8 @@
 // `sceneflow simulate`: write a simulated dataset (kitti-like, nuscenes-like,
 // flying) or print summary statistics of one, or of scenes made in memory.
 
-#include <ATen/Parallel.h>
 #include <fmt/core.h>
 
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -104,26 +102,19 @@ void print_statistics(const sim::SummaryStatistics& s, const std::string& preset
   }
 }
 
-sim::SummaryStatistics in_memory_statistics(const sim::DatasetSpec& base, std::int64_t scenes,
-                                            const GlobalOptions& global) {
-  sim::DatasetSpec spec = base;
-  spec.train = scenes;
-  sim::StatisticsAccumulator total;
-  std::mutex mutex;
-  std::int64_t done = 0;
-  ProgressDisplay display("simulating " + sim::to_string(spec.preset), global);
-  at::parallel_for(0, scenes, 1, [&](std::int64_t begin, std::int64_t end) {
-    sim::StatisticsAccumulator local;
-    for (std::int64_t i = begin; i < end; ++i) {
-      local.add(sim::make_scene(spec, "train", i));
-      std::lock_guard<std::mutex> lock(mutex);
-      display.update(++done, scenes);
-    }
-    std::lock_guard<std::mutex> lock(mutex);
-    total.merge(local);
-  });
-  display.finish();
-  return total.summary();
+// A count flag: an integer >= 0, with a short message otherwise.
+CLI::Validator count_check(bool positive = false) {
+  return CLI::Validator(
+      [positive](std::string& text) -> std::string {
+        try {
+          std::size_t used = 0;
+          const long long v = std::stoll(text, &used);
+          if (used == text.size() && (positive ? v > 0 : v >= 0)) return "";
+        } catch (const std::exception&) {
+        }
+        return std::string("expected an integer ") + (positive ? "> 0" : ">= 0") + ", got '" + text + "'";
+      },
+      positive ? "N>0" : "N>=0");
 }
 
 }  // namespace
@@ -139,13 +130,13 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--out", o->out, "Output directory (required unless --stats)");
   cmd->add_option("--seed", o->seed, "Dataset seed; scene i of a split depends only on (seed, split, i)")
       ->capture_default_str();
-  cmd->add_option("--train", o->train, "Scenes in train (sequences for nuscenes-like)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--test", o->test, "Scenes in test (kitti-like)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--train", o->train, "Scenes in train (sequences for nuscenes-like)")->check(count_check());
+  cmd->add_option("--test", o->test, "Scenes in test (kitti-like)")->check(count_check());
   cmd->add_option("--val", o->val, "Scenes in val (nuscenes-like: sequences; flying: pairs)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count_check());
   cmd->add_option("--sequences", o->sequences, "nuscenes-like: train sequences (same as --train)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--sweeps", o->sweeps, "nuscenes-like: sweeps per sequence (>= 2)")->check(CLI::NonNegativeNumber);
+      ->check(count_check());
+  cmd->add_option("--sweeps", o->sweeps, "nuscenes-like: sweeps per sequence (>= 2)")->check(count_check());
   cmd->add_option("--config", o->config, "JSON file overriding the preset (keys as in configs/sim/*.json)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--stats", o->stats,
@@ -153,7 +144,7 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
                 "(--from DIR), or of --scenes scenes made in memory");
   cmd->add_option("--from", o->from, "With --stats: an existing dataset directory")->check(CLI::ExistingDirectory);
   cmd->add_option("--scenes", o->scenes, "With --stats and no dataset: scenes to simulate in memory")
-      ->check(CLI::PositiveNumber)
+      ->check(count_check(true))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "With --stats: print the statistics as JSON");
   cmd->callback([o, cmd, &global] {
@@ -171,8 +162,12 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
       return;
     }
     if (o->out.empty()) {
-      print_statistics(in_memory_statistics(spec, o->scenes, global), o->preset,
-                       fmt::format("{} scenes in memory, seed {}", o->scenes, spec.seed), o->json);
+      sim::SummaryStatistics s;
+      {
+        ProgressDisplay display("simulating " + o->preset, global);
+        s = sim::simulated_statistics(spec, o->scenes, display.callback());
+      }
+      print_statistics(s, o->preset, fmt::format("{} scenes in memory, seed {}", o->scenes, spec.seed), o->json);
       return;
     }
     {

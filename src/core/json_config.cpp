@@ -39,6 +39,19 @@ void apply_override(nlohmann::json& config, const std::string& assignment) {
     const auto dot = key.find('.', begin);
     const std::string part = key.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
     if (part.empty()) throw ConfigError(key, "empty component in override key");
+    if (node->is_array()) {  // "data.train.0.path": an index into an existing array
+      if (part.find_first_not_of("0123456789") != std::string::npos || std::stoul(part) >= node->size()) {
+        throw ConfigError(key, "'" + part + "' is not an index of the array (size " + std::to_string(node->size()) + ")");
+      }
+      const std::size_t index = std::stoul(part);
+      if (dot == std::string::npos) {
+        (*node)[index] = value;
+        return;
+      }
+      node = &(*node)[index];
+      begin = dot + 1;
+      continue;
+    }
     if (!node->is_object()) {
       if (!node->is_null()) throw ConfigError(key, "'" + part + "' is inside a value that is not an object");
       *node = nlohmann::json::object();

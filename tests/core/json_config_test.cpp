@@ -54,6 +54,15 @@ TEST(ApplyOverride, ParsesJsonValuesAndCreatesObjects) {
   EXPECT_EQ(config["model"]["mlp"], nlohmann::json::array({32, 64}));
 }
 
+TEST(ApplyOverride, IndexesIntoArrays) {
+  nlohmann::json config = {{"data", {{"train", {{{"path", "a"}}, {{"path", "b"}}}}}}};
+  apply_override(config, "data.train.1.path=/data/kitti");
+  EXPECT_EQ(config["data"]["train"][1]["path"], "/data/kitti");
+  EXPECT_EQ(config["data"]["train"][0]["path"], "a");
+  EXPECT_THROW(apply_override(config, "data.train.2.path=x"), ConfigError);
+  EXPECT_THROW(apply_override(config, "data.train.first.path=x"), ConfigError);
+}
+
 TEST(ApplyOverride, RejectsMalformedAssignments) {
   nlohmann::json config = nlohmann::json::object();
   EXPECT_THROW(apply_override(config, "train.lr"), ConfigError);
