@@ -7,4 +7,7 @@ function(sceneflow_target_defaults target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${target} PRIVATE -Wall -Wextra)
   endif()
+  # at::parallel_for is header code: without OpenMP its `#pragma omp parallel`
+  # is dropped and every parallel loop of ours runs on one thread.
+  target_link_libraries(${target} PRIVATE OpenMP::OpenMP_CXX)
 endfunction()

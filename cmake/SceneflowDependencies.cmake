@@ -1,6 +1,7 @@
 # Every dependency comes from the system (Debian packages installed by
 # scripts/setup.sh) or from CMAKE_PREFIX_PATH / Torch_DIR for another LibTorch.
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)

@@ -23,8 +23,3 @@ target_include_directories(sceneflow_sim PUBLIC
 target_link_libraries(sceneflow_sim
   PUBLIC sceneflow::core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE sceneflow::io fmt::fmt torch)
-# at::parallel_for is header code: without -fopenmp its `#pragma omp parallel`
-# is dropped and every loop runs on one thread. LibTorch already uses libgomp,
-# so this adds no new runtime.
-find_package(OpenMP REQUIRED COMPONENTS CXX)
-target_link_libraries(sceneflow_sim PRIVATE OpenMP::OpenMP_CXX)
