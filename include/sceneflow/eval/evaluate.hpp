@@ -1,0 +1,81 @@
+#pragma once
+/// Scene-flow evaluation over a labeled dataset: EPE3D, ACC(0.05), ACC(0.1) and Outliers, per point over the
+/// whole set (the paper's way) and as per-scene means, for all scored points and split into moving and static
+/// ones; with a model under an inference protocol, or a trivial baseline (zero flow, ICP rigid motion).
+
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/core/progress.hpp"
+#include "sceneflow/eval/icp.hpp"
+#include "sceneflow/eval/moving_points.hpp"
+#include "sceneflow/infer/predict.hpp"
+#include "sceneflow/metrics/flow_metrics.hpp"
+#include "sceneflow/nn/flownet3d.hpp"
+
+namespace sceneflow::eval {
+
+/// Produces the flow of a pair (and says which points it predicted and which it removed as ground).
+using Predictor = std::function<infer::FlowPrediction(const core::FramePair& pair)>;
+
+/// The network under `options` (protocol, N, ground removal, device) via infer::predict_flow.
+Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options);
+/// Zero flow for every point; points removed by `ground` are flagged as ground.
+Predictor zero_flow_predictor(data::GroundRemovalOptions ground);
+/// The rigid motion of point-to-point ICP from the non-ground pos1 onto the non-ground pos2, applied to
+/// every point.
+Predictor icp_predictor(data::GroundRemovalOptions ground, IcpOptions icp = {});
+
+/// Metrics of one subset of points.
+struct SubsetSummary {
+  metrics::FlowErrorSums per_point;  ///< totals over every scored point of every scene
+  std::int64_t scenes = 0;           ///< scenes with at least one scored point in the subset
+  double scene_epe = 0;              ///< per-scene means over those scenes
+  double scene_acc_strict = 0;
+  double scene_acc_relaxed = 0;
+  double scene_outliers = 0;
+
+  nlohmann::json to_json() const;
+};
+
+struct SceneResult {
+  std::string name;
+  metrics::FlowErrorSums all, moving, statics;
+  MotionSource motion = MotionSource::kNone;
+};
+
+struct EvalOptions {
+  float moving_threshold = 0.05f;  ///< m; see moving_points()
+  bool drop_non_finite = false;
+};
+
+struct EvalResult {
+  std::vector<SceneResult> scenes;
+  SubsetSummary all, moving, statics;
+  std::int64_t split_scenes = 0;  ///< scenes with a moving/static split
+
+  nlohmann::json to_json(bool with_scenes = true) const;
+};
+
+/// Scores `predictor` on the pair files: every point the predictor predicted that is not ground is scored,
+/// occluded ones included. Throws core::FileError naming a file without ground-truth flow.
+EvalResult evaluate(const std::vector<std::string>& files, const Predictor& predictor, const EvalOptions& options = {},
+                    const core::ProgressCallback& progress = {});
+
+/// Scores one pair (exposed for tests): `name` labels the scene.
+SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPrediction& prediction,
+                          const EvalOptions& options, const std::string& name);
+
+/// Sums the scenes into the per-point and per-scene summaries.
+EvalResult summarise(std::vector<SceneResult> scenes);
+
+/// The labeled pair files of a dataset folder, sorted: its *.npz files, or when it has none, the *.npz files
+/// of every "ground_truth" folder below it (the nuscenes-like layout). Throws core::FileError when the
+/// folder is missing or holds none.
+std::vector<std::string> list_pair_files(const std::string& folder);
+
+}  // namespace sceneflow::eval

@@ -1,0 +1,29 @@
+#pragma once
+/// Point-to-point ICP (Besl & McKay): the best single rigid motion between two sweeps, the "ego-motion only"
+/// baseline of scene-flow evaluation.
+
+#include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/infer/predict.hpp"
+
+namespace sceneflow::eval {
+
+struct IcpOptions {
+  int max_iterations = 60;
+  /// Correspondences farther apart than the current limit are ignored. The limit starts at
+  /// initial_distance and shrinks by `shrink` per iteration down to final_distance, so that large initial
+  /// offsets are caught and moving objects end up excluded from the fit.
+  double initial_distance = 2.0;
+  double final_distance = 0.3;
+  double shrink = 0.85;
+  /// Stop once the limit is final and an update moves no source point by more than this (m).
+  double tolerance = 1e-5;
+};
+
+/// Rigid motion T with T·source ≈ target, from the identity: nearest target point of each moved source
+/// point (kd-tree), pairs within the limit, Kabsch fit (infer::fit_rigid_motion) of source onto the matched
+/// target points, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer
+/// than 3 pairs fall within the limit.
+infer::RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target,
+                                    const IcpOptions& options = {});
+
+}  // namespace sceneflow::eval

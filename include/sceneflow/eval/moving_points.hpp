@@ -1,0 +1,34 @@
+#pragma once
+/// Which frame-1 points move on their own (rather than only appearing to move with the sensor), for the
+/// moving/static split of the metrics: ego-motion-dominated averages hide the error on moving objects.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sceneflow/core/point_cloud.hpp"
+
+namespace sceneflow::eval {
+
+/// How the split was obtained.
+enum class MotionSource {
+  kNone,        ///< no split possible (no flow)
+  kLabels,      ///< the pair's "moving" labels (the simulator's: the point's object moves)
+  kEgoResidual, ///< ground-truth flow farther than the threshold from a robustly fitted ego motion
+};
+std::string to_string(MotionSource source);
+
+struct MovingMask {
+  std::vector<std::uint8_t> moving;  ///< [N1] 1 for moving points
+  MotionSource source = MotionSource::kNone;
+};
+
+/// "moving" labels when the pair has them. Otherwise, with ground-truth flow: the rigid ego motion fitted to
+/// pos1 -> pos1 + flow over the points not excluded by `exclude` (e.g. ground), refitted twice on the points
+/// whose flow lies within `threshold` (m) of it; a point is moving when its flow differs from the ego flow by
+/// more than `threshold`. Without flow or labels: source kNone and an empty mask.
+MovingMask moving_points(const core::FramePair& pair, float threshold = 0.05f,
+                         const std::vector<std::uint8_t>* exclude = nullptr);
+
+}  // namespace sceneflow::eval

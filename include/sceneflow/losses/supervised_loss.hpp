@@ -1,0 +1,14 @@
+#pragma once
+/// The supervised scene-flow loss of "Just Go with the Flow" (Eq. 1).
+
+#include <ATen/core/Tensor.h>
+
+namespace sceneflow::losses {
+
+/// Eq. 1: L_gt = mean over points of ||d*_i − d̂_i||².
+/// predicted, truth: [B,N,3] float32/float64, same dtype and device. mask: undefined (every point counts) or
+/// [B,N] of any numeric/bool dtype, non-zero = counted; the mean is over the counted points (0 when none is).
+/// Returns a scalar tensor, differentiable w.r.t. `predicted`. Shape errors are c10::Error naming the argument.
+at::Tensor supervised_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask = {});
+
+}  // namespace sceneflow::losses

@@ -1,0 +1,31 @@
+#pragma once
+/// The objective of one batch: the single place where a training step's loss is formed, so that a later
+/// data-parallel trainer wraps exactly this.
+
+#include <ATen/core/Tensor.h>
+
+#include "sceneflow/nn/flownet3d.hpp"
+#include "sceneflow/train/batch.hpp"
+#include "sceneflow/train/train_config.hpp"
+
+namespace sceneflow::train {
+
+/// Scalar loss terms; a term the objective does not compute is undefined.
+struct StepLosses {
+  at::Tensor total;       ///< what is minimised
+  at::Tensor supervised;  ///< Eq. 1 over the labeled slots
+  at::Tensor nn;          ///< Eq. 2
+  at::Tensor cycle;       ///< Eq. 3, anchored unless λ = 1
+  at::Tensor flow;        ///< forward flow [B,N,3]
+};
+
+/// supervised:      total = L_gt(g(X,Y), d*)                 (batch.flow required)
+/// self_supervised: total = w_nn·L_NN + w_cycle·L_cycle       (labels never looked at)
+/// mixed:           total = w_nn·L_NN + w_cycle·L_cycle + w_supervised·L_gt over the labeled slots
+/// With `evaluate_all_terms` every term the batch allows is computed (validation reports), the ones outside
+/// the objective detached. The model runs in whatever mode (train/eval) and grad mode the caller set; the
+/// batch is moved to `device`.
+StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
+                          const c10::Device& device, bool evaluate_all_terms = false);
+
+}  // namespace sceneflow::train

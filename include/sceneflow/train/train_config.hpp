@@ -1,0 +1,159 @@
+#pragma once
+/// The configuration of one `sceneflow train` run: data, model, objective, optimiser and schedule, read from
+/// JSON (configs/train/*.json plus --set overrides) with every value checked before any training starts.
+///
+///   {
+///     "seed": 0,
+///     "data": {"train": [{"path": "...", "kind": "auto", "labels": true, "stride": 1}], "val": [...],
+///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
+///              "window_start": "random", "ground": "labels", "height_threshold": -1.4,
+///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
+///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
+///     "objective": {"type": "self_supervised", "w_nn": 1, "w_cycle": 1, "lambda": 0.5, "flip_prob": 0.5,
+///                   "w_supervised": 1},
+///     "optim": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0, "grad_clip": 0,
+///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0},
+///     "schedule": {"steps": 1000, "batch_size": 8, "log_every": 10, "val_every": 250,
+///                  "checkpoint_every": 100, "best_metric": "auto"}
+///   }
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sceneflow/data/transforms.hpp"
+#include "sceneflow/losses/self_supervised_loss.hpp"
+#include "sceneflow/nn/flownet3d_options.hpp"
+
+namespace sceneflow::train {
+
+/// What a data source folder holds.
+enum class SourceKind {
+  kAuto,       ///< pair files when the folder has .npz files, sequences otherwise
+  kPairs,      ///< a folder of .npz pair files (KITTI or FlyingThings layout), labeled or not
+  kSequences,  ///< a folder of sweeps, or a folder of sequence folders (each a sweep folder or with sweeps/)
+};
+SourceKind parse_source_kind(const std::string& text, const std::string& key);
+std::string to_string(SourceKind kind);
+
+/// One folder of training or validation data.
+struct DataSource {
+  std::string path;
+  SourceKind kind = SourceKind::kAuto;
+  /// Whether the objective may use this source's ground-truth flow. With false (and always for the
+  /// self-supervised objective) the flow is dropped as the pair is read and never reaches training.
+  bool labels = true;
+  std::int64_t stride = 1;  ///< sequences: pairs (t, t + stride)
+};
+
+/// How the N points per frame the network sees are chosen.
+enum class PointSampling {
+  /// The same consecutive index window pos1[s:s+N], pos2[s:s+N] in both frames, as the authors' loaders do;
+  /// matches the chunk evaluation protocol's point density.
+  kWindow,
+  kRandom,         ///< independent uniform subsets of each whole frame (matches full-resolution scoring)
+  kFarthestPoint,  ///< farthest-point subsets of each whole frame, from a random start
+};
+PointSampling parse_point_sampling(const std::string& text, const std::string& key);
+std::string to_string(PointSampling sampling);
+
+/// Where a consecutive window starts.
+enum class WindowStart {
+  kRandom,   ///< uniform in [0, min(N1,N2) - N]
+  kAligned,  ///< a random multiple of N, i.e. one of the evaluation protocol's chunks
+};
+WindowStart parse_window_start(const std::string& text, const std::string& key);
+std::string to_string(WindowStart start);
+
+struct DataConfig {
+  std::vector<DataSource> train;
+  /// Held-out validation scenes. Must not be a test split (a folder named "test" is refused).
+  std::vector<DataSource> val;
+  /// Share of the training scenes (pair files, or whole sequences) held out for validation, in [0, 0.5].
+  double val_fraction = 0.0;
+  std::int64_t val_scenes = 64;  ///< at most this many validation pairs per pass (0: all)
+  std::int64_t num_points = 2048;
+  PointSampling sampling = PointSampling::kWindow;
+  WindowStart window_start = WindowStart::kRandom;
+  data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
+  bool drop_non_finite = false;
+  std::int64_t cache_size = 100000;  ///< pairs kept in memory after reading and ground removal
+  std::int64_t workers = 2;          ///< threads preparing batches while the network computes
+};
+
+enum class ObjectiveType {
+  kSupervised,      ///< Eq. 1 on labeled pairs
+  kSelfSupervised,  ///< w_nn·L_NN + w_cycle·L_cycle, no labels read
+  kMixed,           ///< the self-supervised terms on every pair plus w_supervised·Eq. 1 on the labeled ones
+};
+ObjectiveType parse_objective_type(const std::string& text, const std::string& key);
+std::string to_string(ObjectiveType type);
+
+struct ObjectiveConfig {
+  ObjectiveType type = ObjectiveType::kSelfSupervised;
+  losses::SelfSupervisedLossOptions self_supervised;
+  /// Temporal flip: probability that a pair (X, Y) is presented as (Y, X). Applies to pairs trained without
+  /// their labels only (a labeled pair has no ground truth for the reverse direction).
+  double flip_prob = 0.5;
+  double w_supervised = 1.0;  ///< mixed objective: weight of the supervised term
+
+  bool uses_labels() const { return type != ObjectiveType::kSelfSupervised; }
+};
+
+/// Adam (the paper's optimiser) with optional L2 weight decay (added to the gradient, as torch::optim::Adam
+/// does), global-norm gradient clipping and a step-wise exponential learning-rate decay:
+///   lr(step) = max(lr_min, lr · lr_decay^floor((step - 1) / lr_decay_every)).
+struct OptimConfig {
+  double lr = 1e-4;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double weight_decay = 0.0;
+  double grad_clip = 0.0;  ///< max global gradient norm; 0: off
+  double lr_decay = 1.0;
+  std::int64_t lr_decay_every = 0;  ///< steps; 0: constant learning rate
+  double lr_min = 0.0;
+
+  /// The learning rate used for step `step` (1-based).
+  double learning_rate(std::int64_t step) const;
+};
+
+/// Which validation number picks model-best.pt.
+enum class BestMetric {
+  kAuto,  ///< EPE3D when the validation pairs are labeled and the objective uses labels; else the loss
+  kEpe,   ///< EPE3D over the validation points (needs labeled validation pairs)
+  kLoss,  ///< the objective's loss on the validation pairs
+};
+BestMetric parse_best_metric(const std::string& text, const std::string& key);
+std::string to_string(BestMetric metric);
+
+struct ScheduleConfig {
+  std::int64_t steps = 1000;
+  std::int64_t batch_size = 8;
+  std::int64_t log_every = 10;
+  std::int64_t val_every = 250;         ///< 0: no validation
+  std::int64_t checkpoint_every = 100;  ///< the last step is always checkpointed
+  BestMetric best_metric = BestMetric::kAuto;
+};
+
+struct TrainConfig {
+  std::uint64_t seed = 0;
+  DataConfig data;
+  /// The network; nullopt when the config has no "model" section (the --init model's options are used).
+  std::optional<nn::FlowNet3DOptions> model;
+  ObjectiveConfig objective;
+  OptimConfig optim;
+  ScheduleConfig schedule;
+};
+
+/// Reads and checks a config; throws core::ConfigError naming the first unknown key, wrong type or invalid
+/// value ("optim.lr: must be a finite number > 0, got -1"). Missing keys keep the defaults above, except
+/// data.train, which is required.
+TrainConfig train_config_from_json(const nlohmann::json& json);
+
+/// Every value, in the layout train_config_from_json() reads (round-trips).
+nlohmann::json train_config_to_json(const TrainConfig& config);
+
+}  // namespace sceneflow::train

@@ -1,0 +1,38 @@
+#pragma once
+/// The periodic validation pass on held-out training scenes: the standard metrics on the points the network
+/// saw where the pairs are labeled, and the label-free NN and cycle losses everywhere.
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+
+#include "sceneflow/metrics/flow_metrics.hpp"
+#include "sceneflow/nn/flownet3d.hpp"
+#include "sceneflow/train/batch.hpp"
+#include "sceneflow/train/train_config.hpp"
+
+namespace sceneflow::train {
+
+struct ValidationResult {
+  std::int64_t pairs = 0;
+  std::int64_t labeled_pairs = 0;
+  metrics::FlowErrorSums errors;  ///< per point over the labeled pairs
+  double loss = 0;                ///< the objective's total, mean over pairs
+  double nn = 0;                  ///< L_NN, mean over pairs
+  double cycle = 0;               ///< L_cycle (the objective's λ), mean over pairs
+  double supervised = 0;          ///< L_gt, mean over labeled pairs
+
+  /// The value that picks the best model (lower is better) for `metric`, resolved for this run.
+  double value(BestMetric metric) const;
+  nlohmann::json to_json() const;
+};
+
+/// Resolves BestMetric::kAuto: EPE when the objective uses labels and the validation pairs are labeled,
+/// the loss otherwise.
+BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objective, bool validation_labeled);
+
+/// Runs `model` in eval mode without gradients over the first `count` pairs of `source` (all when count <= 0
+/// or larger), prepared with fixed seeds and no flip; restores the model's training mode afterwards.
+ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
+                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device);
+
+}  // namespace sceneflow::train

@@ -1,0 +1,200 @@
+#include "sceneflow/eval/evaluate.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <system_error>
+
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/io/pair_file.hpp"
+
+namespace sceneflow::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::int32_t>* find_ground(const std::map<std::string, std::vector<std::int32_t>>& labels) {
+  const auto it = labels.find("ground");
+  return it == labels.end() ? nullptr : &it->second;
+}
+
+// Frame-1 prediction flags for a predictor that gives every non-ground point a flow.
+infer::FlowPrediction full_resolution(const core::FramePair& pair, const data::Indices& keep1) {
+  const std::int64_t n1 = pair.pos1.rows();
+  infer::FlowPrediction p;
+  p.flow = core::Points::Zero(n1, 3);
+  p.predicted.assign(static_cast<std::size_t>(n1), 1);
+  p.ground.assign(static_cast<std::size_t>(n1), 1);
+  for (std::int64_t i : keep1) p.ground[static_cast<std::size_t>(i)] = 0;
+  return p;
+}
+
+nlohmann::json sums_to_json(const metrics::FlowErrorSums& s) {
+  return {{"points", s.count},
+          {"epe", s.epe()},
+          {"acc_strict", s.acc_strict_rate()},
+          {"acc_relaxed", s.acc_relaxed_rate()},
+          {"outliers", s.outlier_rate()}};
+}
+
+void add_scene(SubsetSummary& summary, const metrics::FlowErrorSums& scene) {
+  summary.per_point.add(scene);
+  if (scene.count == 0) return;
+  ++summary.scenes;
+  summary.scene_epe += scene.epe();
+  summary.scene_acc_strict += scene.acc_strict_rate();
+  summary.scene_acc_relaxed += scene.acc_relaxed_rate();
+  summary.scene_outliers += scene.outlier_rate();
+}
+
+void finish(SubsetSummary& summary) {
+  if (summary.scenes == 0) return;
+  const auto n = static_cast<double>(summary.scenes);
+  summary.scene_epe /= n;
+  summary.scene_acc_strict /= n;
+  summary.scene_acc_relaxed /= n;
+  summary.scene_outliers /= n;
+}
+
+}  // namespace
+
+Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options) {
+  return [model, options](const core::FramePair& pair) mutable { return infer::predict_flow(model, pair, options); };
+}
+
+Predictor zero_flow_predictor(data::GroundRemovalOptions ground) {
+  return [ground](const core::FramePair& pair) {
+    return full_resolution(pair, data::non_ground(pair.pos1, ground, find_ground(pair.labels)));
+  };
+}
+
+Predictor icp_predictor(data::GroundRemovalOptions ground, IcpOptions icp) {
+  return [ground, icp](const core::FramePair& pair) {
+    const data::Indices keep1 = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    const data::Indices keep2 = data::non_ground(pair.pos2, ground, find_ground(pair.labels2));
+    infer::FlowPrediction p = full_resolution(pair, keep1);
+    const infer::RigidMotion motion =
+        icp_rigid_motion(core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), icp);
+    p.flow = motion.apply(pair.pos1) - pair.pos1;
+    return p;
+  };
+}
+
+nlohmann::json SubsetSummary::to_json() const {
+  nlohmann::json j = {{"per_point", sums_to_json(per_point)}, {"scenes", scenes}};
+  j["per_scene_mean"] = {{"epe", scene_epe},
+                         {"acc_strict", scene_acc_strict},
+                         {"acc_relaxed", scene_acc_relaxed},
+                         {"outliers", scene_outliers}};
+  return j;
+}
+
+nlohmann::json EvalResult::to_json(bool with_scenes) const {
+  nlohmann::json j = {{"scenes", static_cast<std::int64_t>(scenes.size())},
+                      {"split_scenes", split_scenes},
+                      {"all", all.to_json()},
+                      {"moving", moving.to_json()},
+                      {"static", statics.to_json()}};
+  if (with_scenes) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& s : scenes) {
+      list.push_back({{"name", s.name},
+                      {"motion", to_string(s.motion)},
+                      {"all", sums_to_json(s.all)},
+                      {"moving", sums_to_json(s.moving)},
+                      {"static", sums_to_json(s.statics)}});
+    }
+    j["per_scene"] = list;
+  }
+  return j;
+}
+
+SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPrediction& p, const EvalOptions& options,
+                          const std::string& name) {
+  if (!pair.flow) throw core::FileError(name, "has no ground-truth flow to evaluate against");
+  const auto n = static_cast<std::size_t>(pair.pos1.rows());
+  if (p.flow.rows() != pair.pos1.rows() || p.predicted.size() != n || p.ground.size() != n) {
+    throw core::Error(name + ": the prediction does not cover the pair's frame-1 points");
+  }
+  SceneResult scene;
+  scene.name = name;
+  std::vector<std::uint8_t> scored(n), moving(n), statics(n);
+  for (std::size_t i = 0; i < n; ++i) scored[i] = p.predicted[i] && !p.ground[i];
+  scene.all = metrics::flow_error_sums(p.flow, *pair.flow, &scored);
+  const MovingMask motion = moving_points(pair, options.moving_threshold, &p.ground);
+  scene.motion = motion.source;
+  if (motion.source != MotionSource::kNone) {
+    for (std::size_t i = 0; i < n; ++i) {
+      moving[i] = scored[i] && motion.moving[i];
+      statics[i] = scored[i] && !motion.moving[i];
+    }
+    scene.moving = metrics::flow_error_sums(p.flow, *pair.flow, &moving);
+    scene.statics = metrics::flow_error_sums(p.flow, *pair.flow, &statics);
+  }
+  return scene;
+}
+
+EvalResult summarise(std::vector<SceneResult> scenes) {
+  EvalResult r;
+  for (const auto& s : scenes) {
+    add_scene(r.all, s.all);
+    if (s.motion != MotionSource::kNone) {
+      ++r.split_scenes;
+      add_scene(r.moving, s.moving);
+      add_scene(r.statics, s.statics);
+    }
+  }
+  finish(r.all);
+  finish(r.moving);
+  finish(r.statics);
+  r.scenes = std::move(scenes);
+  return r;
+}
+
+EvalResult evaluate(const std::vector<std::string>& files, const Predictor& predictor, const EvalOptions& options,
+                    const core::ProgressCallback& progress) {
+  io::ReadOptions read;
+  read.drop_non_finite = options.drop_non_finite;
+  std::vector<SceneResult> scenes;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const core::FramePair pair = io::read_pair(files[i], read);
+    if (!pair.flow) throw core::FileError(files[i], "has no ground-truth flow to evaluate against");
+    infer::FlowPrediction prediction;
+    try {
+      prediction = predictor(pair);
+    } catch (const core::FileError&) {
+      throw;
+    } catch (const core::Error& e) {
+      throw core::FileError(files[i], e.what());
+    }
+    scenes.push_back(evaluate_pair(pair, prediction, options, fs::path(files[i]).filename().string()));
+    if (progress) progress(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(files.size()));
+  }
+  return summarise(std::move(scenes));
+}
+
+std::vector<std::string> list_pair_files(const std::string& folder) {
+  std::error_code ec;
+  const auto status = fs::status(folder, ec);
+  if (status.type() == fs::file_type::not_found) throw core::FileError(folder, "no such folder");
+  if (status.type() != fs::file_type::directory) throw core::FileError(folder, "is not a folder");
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file() && entry.path().extension() == ".npz") files.push_back(entry.path().string());
+  }
+  if (files.empty()) {
+    for (auto it = fs::recursive_directory_iterator(folder, ec); !ec && it != fs::recursive_directory_iterator();
+         it.increment(ec)) {
+      if (it->is_regular_file() && it->path().extension() == ".npz" &&
+          it->path().parent_path().filename() == "ground_truth") {
+        files.push_back(it->path().string());
+      }
+    }
+  }
+  if (ec) throw core::FileError(folder, "cannot list the folder: " + ec.message());
+  if (files.empty()) throw core::FileError(folder, "holds no .npz pair file (nor ground_truth/*.npz below it)");
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace sceneflow::eval

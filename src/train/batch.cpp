@@ -1,0 +1,195 @@
+#include "sceneflow/train/batch.hpp"
+
+#include <ATen/ATen.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <numeric>
+#include <unordered_map>
+
+#include "sceneflow/core/error.hpp"
+
+namespace sceneflow::train {
+
+namespace {
+
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t mix(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0) {
+  return splitmix(splitmix(splitmix(a) ^ b) ^ c);
+}
+
+constexpr std::uint64_t kTrainStream = 0x747261696eULL;  // separate streams for training and validation
+constexpr std::uint64_t kValStream = 0x76616cULL;
+
+using Indices = std::vector<std::int64_t>;
+
+Indices window_indices(std::int64_t start, std::int64_t n, std::int64_t size) {
+  Indices out(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = (start + i) % size;
+  return out;
+}
+
+std::int64_t uniform_index(std::mt19937_64& rng, std::int64_t count) {
+  return std::uniform_int_distribution<std::int64_t>(0, count - 1)(rng);
+}
+
+void copy_points(const core::Points& points, float* dst) {
+  std::memcpy(dst, points.data(), static_cast<std::size_t>(points.rows()) * 3 * sizeof(float));
+}
+
+}  // namespace
+
+Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng) {
+  const core::Points* p1 = &pair.pos1;
+  const core::Points* p2 = &pair.pos2;
+  if (flip) {
+    if (pair.flow) throw core::Error("temporal flip of a labeled pair: its flow has no reverse-direction meaning");
+    std::swap(p1, p2);
+  }
+  const std::int64_t n = data.num_points, n1 = p1->rows(), n2 = p2->rows();
+  if (n1 == 0 || n2 == 0) throw core::Error("cannot sample an empty frame");
+  Indices idx1, idx2;
+  switch (data.sampling) {
+    case PointSampling::kWindow: {
+      const std::int64_t m = std::min(n1, n2);
+      std::int64_t start = 0;
+      if (m > n) {
+        start = data.window_start == WindowStart::kAligned ? n * uniform_index(rng, m / n)
+                                                           : uniform_index(rng, m - n + 1);
+      }
+      idx1 = window_indices(start, n, n1);
+      idx2 = window_indices(start, n, n2);
+      break;
+    }
+    case PointSampling::kRandom:
+      idx1 = data::random_subsample(n1, n, rng);
+      idx2 = data::random_subsample(n2, n, rng);
+      break;
+    case PointSampling::kFarthestPoint:
+      idx1 = data::farthest_point_subsample(*p1, n, uniform_index(rng, n1));
+      idx2 = data::farthest_point_subsample(*p2, n, uniform_index(rng, n2));
+      break;
+  }
+  // Centred on the mean of the whole frame-1 cloud, as predict_flow does before its windows.
+  const Eigen::Vector3f offset = -data::centroid(*p1);
+  Example out;
+  out.flipped = flip;
+  out.pos1 = core::select_rows(*p1, idx1);
+  out.pos2 = core::select_rows(*p2, idx2);
+  data::translate(out.pos1, offset);
+  data::translate(out.pos2, offset);
+  if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
+  return out;
+}
+
+std::vector<SlotPlan> training_plan(std::int64_t step, std::int64_t batch_size, const PairDataset& dataset,
+                                    std::uint64_t seed, const ObjectiveConfig& objective) {
+  const std::int64_t size = dataset.size();
+  if (size == 0) throw core::Error("training plan: the dataset is empty");
+  std::vector<SlotPlan> plan(static_cast<std::size_t>(batch_size));
+  std::int64_t cached_epoch = -1;
+  Indices order;
+  for (std::int64_t slot = 0; slot < batch_size; ++slot) {
+    const std::int64_t position = (step - 1) * batch_size + slot;
+    const std::int64_t epoch = position / size;
+    if (epoch != cached_epoch) {
+      order.resize(static_cast<std::size_t>(size));
+      std::iota(order.begin(), order.end(), 0);
+      std::mt19937_64 shuffle_rng(mix(seed, kTrainStream, static_cast<std::uint64_t>(epoch)));
+      std::shuffle(order.begin(), order.end(), shuffle_rng);
+      cached_epoch = epoch;
+    }
+    SlotPlan& p = plan[static_cast<std::size_t>(slot)];
+    p.item = order[static_cast<std::size_t>(position % size)];
+    p.seed = mix(seed ^ kTrainStream, static_cast<std::uint64_t>(step), static_cast<std::uint64_t>(slot));
+    p.may_flip = objective.type != ObjectiveType::kSupervised && !dataset.entry(p.item).labeled;
+  }
+  return plan;
+}
+
+std::vector<SlotPlan> validation_plan(std::int64_t index, std::int64_t batch_size, std::int64_t count,
+                                      std::uint64_t seed) {
+  std::vector<SlotPlan> plan;
+  for (std::int64_t item = index * batch_size; item < std::min(count, (index + 1) * batch_size); ++item) {
+    plan.push_back({item, mix(seed ^ kValStream, static_cast<std::uint64_t>(item)), false});
+  }
+  return plan;
+}
+
+struct ExampleSource::Cache {
+  std::mutex mutex;
+  std::unordered_map<std::int64_t, std::shared_ptr<const core::FramePair>> pairs;
+};
+
+ExampleSource::ExampleSource(PairDataset dataset, DataConfig data, double flip_prob)
+    : dataset_(std::move(dataset)), data_(std::move(data)), flip_prob_(flip_prob), cache_(std::make_unique<Cache>()) {}
+
+ExampleSource::~ExampleSource() = default;
+
+std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) const {
+  {
+    std::lock_guard<std::mutex> lock(cache_->mutex);
+    const auto it = cache_->pairs.find(item);
+    if (it != cache_->pairs.end()) return it->second;
+  }
+  auto pair = std::make_shared<const core::FramePair>(remove_ground_for_training(
+      dataset_.read(item, data_.drop_non_finite), data_.ground, dataset_.describe(item)));
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
+  return pair;
+}
+
+Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step) const {
+  const auto started = std::chrono::steady_clock::now();
+  const auto b = static_cast<std::int64_t>(plan.size());
+  const std::int64_t n = data_.num_points;
+  if (b == 0) throw core::Error("empty batch plan");
+  Batch batch;
+  batch.step = step;
+  batch.pos1 = at::empty({b, n, 3}, at::kFloat);
+  batch.pos2 = at::empty({b, n, 3}, at::kFloat);
+  batch.labeled = at::zeros({b}, at::kBool);
+  std::vector<std::optional<core::Points>> flows(static_cast<std::size_t>(b));
+  bool any_labeled = false;
+  for (std::int64_t s = 0; s < b; ++s) {
+    const SlotPlan& slot = plan[static_cast<std::size_t>(s)];
+    std::mt19937_64 rng(slot.seed);
+    const bool flip = slot.may_flip && std::uniform_real_distribution<double>(0.0, 1.0)(rng) < flip_prob_;
+    const std::shared_ptr<const core::FramePair> pair = this->pair(slot.item);
+    Example example;
+    try {
+      example = prepare_example(*pair, data_, flip, rng);
+    } catch (const core::FileError&) {
+      throw;
+    } catch (const core::Error& e) {
+      throw core::FileError(dataset_.describe(slot.item), e.what());
+    }
+    copy_points(example.pos1, batch.pos1.data_ptr<float>() + s * n * 3);
+    copy_points(example.pos2, batch.pos2.data_ptr<float>() + s * n * 3);
+    batch.items.push_back(slot.item);
+    batch.flipped.push_back(flip ? 1 : 0);
+    if (example.flow) {
+      any_labeled = true;
+      batch.labeled[s] = true;
+      flows[static_cast<std::size_t>(s)] = std::move(example.flow);
+    }
+  }
+  if (any_labeled) {
+    batch.flow = at::zeros({b, n, 3}, at::kFloat);
+    for (std::int64_t s = 0; s < b; ++s) {
+      if (flows[static_cast<std::size_t>(s)]) copy_points(*flows[static_cast<std::size_t>(s)], batch.flow.data_ptr<float>() + s * n * 3);
+    }
+  }
+  batch.prepare_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return batch;
+}
+
+}  // namespace sceneflow::train

@@ -1,0 +1,57 @@
+#include "sceneflow/train/step_losses.hpp"
+
+#include <ATen/ATen.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/losses/self_supervised_loss.hpp"
+#include "sceneflow/losses/supervised_loss.hpp"
+
+namespace sceneflow::train {
+
+StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
+                          const c10::Device& device, bool evaluate_all_terms) {
+  const at::Tensor pos1 = batch.pos1.to(device);
+  const at::Tensor pos2 = batch.pos2.to(device);
+  const at::Tensor truth = batch.flow.defined() ? batch.flow.to(device) : at::Tensor();
+  // Slots without labels are masked out of Eq. 1 (mixed batches).
+  const at::Tensor mask =
+      batch.labeled.defined() ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)}) : at::Tensor();
+  const losses::FlowFunction g = [&model](const at::Tensor& from, const at::Tensor& to) {
+    return model->forward(from, to);
+  };
+  StepLosses out;
+  if (objective.type == ObjectiveType::kSupervised) {
+    if (!truth.defined()) throw core::Error("supervised objective: the batch has no ground-truth flow");
+    out.flow = g(pos1, pos2);
+    out.supervised = losses::supervised_loss(out.flow, truth, mask);
+    out.total = out.supervised;
+    if (evaluate_all_terms) {
+      losses::SelfSupervisedLossOptions report = objective.self_supervised;
+      report.evaluate_all_terms = true;
+      at::NoGradGuard no_grad;
+      const losses::SelfSupervisedLoss ss = losses::self_supervised_loss(g, pos1, pos2, report);
+      out.nn = ss.nn.detach();
+      out.cycle = ss.cycle.detach();
+    }
+    return out;
+  }
+  losses::SelfSupervisedLossOptions options = objective.self_supervised;
+  options.evaluate_all_terms = evaluate_all_terms;
+  const losses::SelfSupervisedLoss ss = losses::self_supervised_loss(g, pos1, pos2, options);
+  out.flow = ss.forward_flow;
+  out.nn = ss.nn;
+  out.cycle = ss.cycle;
+  out.total = ss.total;
+  if (truth.defined() && (objective.type == ObjectiveType::kMixed || evaluate_all_terms)) {
+    out.supervised = losses::supervised_loss(out.flow, truth, mask);
+    if (objective.type == ObjectiveType::kMixed) {
+      out.total = out.total + out.supervised * objective.w_supervised;
+    } else {
+      out.supervised = out.supervised.detach();
+    }
+  }
+  return out;
+}
+
+}  // namespace sceneflow::train

@@ -1,0 +1,82 @@
+#include "sceneflow/train/validation.hpp"
+
+#include <ATen/ATen.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include "sceneflow/train/step_losses.hpp"
+
+namespace sceneflow::train {
+
+namespace {
+
+core::Points to_points(const at::Tensor& t) {
+  const at::Tensor c = t.to(at::kCPU).to(at::kFloat).contiguous();
+  core::Points p(c.size(0), 3);
+  std::copy_n(c.data_ptr<float>(), c.numel(), p.data());
+  return p;
+}
+
+double value_of(const at::Tensor& t) { return t.defined() ? t.item<double>() : 0.0; }
+
+}  // namespace
+
+double ValidationResult::value(BestMetric metric) const { return metric == BestMetric::kEpe ? errors.epe() : loss; }
+
+nlohmann::json ValidationResult::to_json() const {
+  nlohmann::json j = {{"pairs", pairs}, {"loss", loss}, {"nn", nn}, {"cycle", cycle}};
+  if (labeled_pairs > 0) {
+    j["labeled_pairs"] = labeled_pairs;
+    j["supervised"] = supervised;
+    j["epe"] = errors.epe();
+    j["acc_strict"] = errors.acc_strict_rate();
+    j["acc_relaxed"] = errors.acc_relaxed_rate();
+    j["outliers"] = errors.outlier_rate();
+  }
+  return j;
+}
+
+BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objective, bool validation_labeled) {
+  if (metric != BestMetric::kAuto) return metric;
+  return objective.uses_labels() && validation_labeled ? BestMetric::kEpe : BestMetric::kLoss;
+}
+
+ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
+                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device) {
+  const std::int64_t size = source.dataset().size();
+  const std::int64_t n = count <= 0 ? size : std::min(count, size);
+  const bool was_training = model->is_training();
+  model->eval();
+  at::NoGradGuard no_grad;
+  ValidationResult r;
+  double loss_sum = 0, nn_sum = 0, cycle_sum = 0, supervised_sum = 0;
+  for (std::int64_t index = 0; index * batch_size < n; ++index) {
+    const Batch batch = source.batch(validation_plan(index, batch_size, n, seed), index);
+    const StepLosses l = compute_losses(model, batch, objective, device, /*evaluate_all_terms=*/true);
+    const auto b = static_cast<double>(batch.pos1.size(0));
+    r.pairs += batch.pos1.size(0);
+    loss_sum += value_of(l.total) * b;
+    nn_sum += value_of(l.nn) * b;
+    cycle_sum += value_of(l.cycle) * b;
+    if (batch.flow.defined()) {
+      const at::Tensor flow = l.flow.to(at::kCPU);
+      std::int64_t labeled = 0;
+      for (std::int64_t s = 0; s < batch.pos1.size(0); ++s) {
+        if (!batch.labeled[s].item<bool>()) continue;
+        ++labeled;
+        r.errors.add(metrics::flow_error_sums(to_points(flow[s]), to_points(batch.flow[s])));
+      }
+      r.labeled_pairs += labeled;
+      supervised_sum += value_of(l.supervised) * static_cast<double>(labeled);
+    }
+  }
+  if (r.pairs > 0) {
+    r.loss = loss_sum / static_cast<double>(r.pairs);
+    r.nn = nn_sum / static_cast<double>(r.pairs);
+    r.cycle = cycle_sum / static_cast<double>(r.pairs);
+  }
+  if (r.labeled_pairs > 0) r.supervised = supervised_sum / static_cast<double>(r.labeled_pairs);
+  if (was_training) model->train();
+  return r;
+}
+
+}  // namespace sceneflow::train

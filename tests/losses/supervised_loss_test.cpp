@@ -1,0 +1,55 @@
+#include "sceneflow/losses/supervised_loss.hpp"
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include "support/error_message.hpp"
+#include "support/gradcheck.hpp"
+#include "support/synthetic_clouds.hpp"
+
+namespace sceneflow::losses {
+namespace {
+
+TEST(SupervisedLoss, IsTheMeanSquaredEndPointError) {
+  // Two points: errors (1,2,2) and (0,0,3) -> squared norms 9 and 9 -> mean 9; with (0,0,1): (9 + 1) / 2 = 5.
+  const at::Tensor predicted = at::tensor({1.f, 2.f, 2.f, 0.f, 0.f, 1.f}).view({1, 2, 3});
+  const at::Tensor truth = at::zeros({1, 2, 3});
+  EXPECT_FLOAT_EQ(supervised_loss(predicted, truth).item<float>(), 5.f);
+}
+
+TEST(SupervisedLoss, AveragesOverEveryPointOfTheBatch) {
+  // Batch of two, one point each: squared errors 4 and 16 -> 10.
+  const at::Tensor predicted = at::tensor({2.f, 0.f, 0.f, 0.f, 4.f, 0.f}).view({2, 1, 3});
+  EXPECT_FLOAT_EQ(supervised_loss(predicted, at::zeros({2, 1, 3})).item<float>(), 10.f);
+}
+
+TEST(SupervisedLoss, MaskCountsOnlyTheSelectedPoints) {
+  const at::Tensor predicted = at::tensor({1.f, 0.f, 0.f, 3.f, 0.f, 0.f, 0.f, 2.f, 0.f}).view({1, 3, 3});
+  const at::Tensor mask = at::tensor({1, 0, 1}, at::kInt).view({1, 3});
+  // (1 + 4) / 2; the unmasked 9 is ignored.
+  EXPECT_FLOAT_EQ(supervised_loss(predicted, at::zeros({1, 3, 3}), mask).item<float>(), 2.5f);
+  EXPECT_FLOAT_EQ(supervised_loss(predicted, at::zeros({1, 3, 3}), at::zeros({1, 3})).item<float>(), 0.f);
+}
+
+TEST(SupervisedLoss, GradientMatchesCentralDifferences) {
+  const at::Tensor truth = test::uniform_features(2, 5, 3, 3, at::kDouble);
+  const at::Tensor mask = at::tensor({1, 1, 0, 1, 1, 0, 1, 1, 1, 1}).view({2, 5});
+  const auto result = test::numeric_gradcheck(
+      [&](const at::Tensor& p) { return supervised_loss(p, truth, mask); }, test::uniform_features(2, 5, 3, 4, at::kDouble));
+  EXPECT_LT(result.max_abs_error, 1e-8);
+  EXPECT_GT(result.max_abs_grad, 1e-3);
+}
+
+TEST(SupervisedLoss, RejectsMismatchedShapesNamingTheArgument) {
+  const std::string message =
+      test::error_message([] { supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 5, 3})); });
+  EXPECT_NE(message.find("truth: expected the shape of predicted"), std::string::npos) << message;
+  const std::string bad_rank = test::error_message([] { supervised_loss(at::zeros({4, 3}), at::zeros({4, 3})); });
+  EXPECT_NE(bad_rank.find("predicted: expected shape [B,N,3]"), std::string::npos) << bad_rank;
+  const std::string bad_mask = test::error_message(
+      [] { supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 4, 3}), at::ones({1, 5})); });
+  EXPECT_NE(bad_mask.find("mask: expected shape [B,N]"), std::string::npos) << bad_mask;
+}
+
+}  // namespace
+}  // namespace sceneflow::losses

@@ -1,0 +1,189 @@
+#include "sceneflow/train/batch.hpp"
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "sceneflow/train/batch_loader.hpp"
+#include "train_fixtures.hpp"
+
+namespace sceneflow::train {
+namespace {
+
+core::FramePair numbered_pair(std::int64_t n1, std::int64_t n2) {
+  // Point i of frame 1 is (i, 0, 0) and of frame 2 (i, 1, 0): indices can be read back from coordinates.
+  core::FramePair pair;
+  pair.pos1 = core::Points::Zero(n1, 3);
+  pair.pos2 = core::Points::Zero(n2, 3);
+  for (std::int64_t i = 0; i < n1; ++i) pair.pos1(i, 0) = static_cast<float>(i);
+  for (std::int64_t i = 0; i < n2; ++i) pair.pos2.row(i) << static_cast<float>(i), 1.f, 0.f;
+  return pair;
+}
+
+DataConfig window_config(std::int64_t n, WindowStart start = WindowStart::kRandom) {
+  DataConfig d;
+  d.num_points = n;
+  d.sampling = PointSampling::kWindow;
+  d.window_start = start;
+  return d;
+}
+
+TEST(PrepareExample, WindowIsTheSameConsecutiveRangeInBothFramesCentredOnFrameOne) {
+  const core::FramePair pair = numbered_pair(100, 90);
+  const float mean_x = 49.5f;  // mean of 0..99
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Example e = prepare_example(pair, window_config(16), false, rng);
+    const float start = e.pos1(0, 0) + mean_x;
+    EXPECT_GE(start, 0.f);
+    EXPECT_LE(start, 90.f - 16.f);  // window within the shorter frame
+    for (int i = 0; i < 16; ++i) {
+      EXPECT_FLOAT_EQ(e.pos1(i, 0) + mean_x, start + static_cast<float>(i));
+      EXPECT_FLOAT_EQ(e.pos2(i, 0) + mean_x, start + static_cast<float>(i));
+      EXPECT_FLOAT_EQ(e.pos2(i, 1), 1.f);
+    }
+  }
+}
+
+TEST(PrepareExample, AlignedWindowsAreTheEvaluationChunks) {
+  const core::FramePair pair = numbered_pair(70, 80);
+  std::set<int> starts;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Example e = prepare_example(pair, window_config(16, WindowStart::kAligned), false, rng);
+    starts.insert(static_cast<int>(std::lround(e.pos1(0, 0) + 34.5f)));
+  }
+  EXPECT_EQ(starts, (std::set<int>{0, 16, 32, 48}));  // 70 / 16 = 4 full chunks
+}
+
+TEST(PrepareExample, ShortCloudsRepeatTheirIndicesCyclically) {
+  const core::FramePair pair = numbered_pair(5, 7);
+  std::mt19937_64 rng(1);
+  const Example e = prepare_example(pair, window_config(8), false, rng);
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_FLOAT_EQ(e.pos1(i, 0) + 2.f, static_cast<float>(i % 5));
+    EXPECT_FLOAT_EQ(e.pos2(i, 0) + 2.f, static_cast<float>(i % 7));
+  }
+}
+
+TEST(PrepareExample, FlipSwapsTheFramesAndRefusesLabeledPairs) {
+  const core::FramePair pair = numbered_pair(20, 20);
+  std::mt19937_64 rng(3);
+  const Example e = prepare_example(pair, window_config(20), true, rng);
+  EXPECT_TRUE(e.flipped);
+  EXPECT_FLOAT_EQ(e.pos1(0, 1) - e.pos2(0, 1), 1.f);  // frame 1 now holds the y = 1 points
+  core::FramePair labeled = pair;
+  labeled.flow = core::Points::Zero(20, 3);
+  EXPECT_THROW(prepare_example(labeled, window_config(20), true, rng), core::Error);
+}
+
+TEST(PrepareExample, RandomSubsetsAreDistinctPointsOfEachWholeFrameWithFlowFollowing) {
+  core::FramePair pair = numbered_pair(50, 60);
+  pair.flow = core::Points::Zero(50, 3);
+  for (int i = 0; i < 50; ++i) (*pair.flow)(i, 2) = static_cast<float>(i);
+  DataConfig d;
+  d.num_points = 30;
+  d.sampling = PointSampling::kRandom;
+  std::mt19937_64 rng(5);
+  const Example e = prepare_example(pair, d, false, rng);
+  std::set<int> seen;
+  for (int i = 0; i < 30; ++i) {
+    const int index = static_cast<int>(std::lround(e.pos1(i, 0) + 24.5f));
+    seen.insert(index);
+    EXPECT_FLOAT_EQ((*e.flow)(i, 2), static_cast<float>(index));
+  }
+  EXPECT_EQ(seen.size(), 30u);
+}
+
+TEST(TrainingPlan, VisitsEveryPairOncePerEpochAndIsAPureFunctionOfItsInputs) {
+  const test::TempDir dir("plan");
+  test::write_sequences(dir.path() / "s", 1, 8, 70, 1);
+  const PairDataset d = PairDataset::open({{dir.str("s")}}, false, "data.train");  // 7 pairs
+  ObjectiveConfig objective;
+  std::multiset<std::int64_t> first_epoch;
+  for (std::int64_t step = 1; step <= 7; ++step) {  // batch 1: seven steps are one epoch
+    const auto plan = training_plan(step, 1, d, 9, objective);
+    first_epoch.insert(plan[0].item);
+    EXPECT_TRUE(plan[0].may_flip);
+    EXPECT_EQ(training_plan(step, 1, d, 9, objective)[0].seed, plan[0].seed);
+  }
+  EXPECT_EQ(first_epoch, (std::multiset<std::int64_t>{0, 1, 2, 3, 4, 5, 6}));
+  const auto a = training_plan(3, 4, d, 9, objective);
+  const auto b = training_plan(3, 4, d, 10, objective);
+  EXPECT_NE(a[0].seed, a[1].seed);
+  EXPECT_NE(a[0].seed, b[0].seed);
+  objective.type = ObjectiveType::kSupervised;
+  EXPECT_FALSE(training_plan(1, 2, d, 9, objective)[0].may_flip);
+}
+
+TEST(ExampleSource, FlipsAboutTheConfiguredShareOfUnlabeledPairs) {
+  const test::TempDir dir("flip");
+  test::write_sequences(dir.path() / "s", 1, 3, 70, 2);
+  const PairDataset d = PairDataset::open({{dir.str("s")}}, false, "data.train");
+  DataConfig data;
+  data.num_points = 64;
+  data.ground.method = data::GroundRemoval::kNone;
+  const ExampleSource source(d, data, 0.5);
+  ObjectiveConfig objective;
+  int flipped = 0, total = 0;
+  for (std::int64_t step = 1; step <= 50; ++step) {
+    const Batch b = source.batch(training_plan(step, 4, d, 1, objective), step);
+    for (auto f : b.flipped) flipped += f;
+    total += 4;
+    EXPECT_FALSE(b.flow.defined());
+  }
+  EXPECT_NEAR(static_cast<double>(flipped) / total, 0.5, 0.1);
+  const ExampleSource never(d, data, 0.0);
+  const Batch b = never.batch(training_plan(1, 4, d, 1, objective), 1);
+  for (auto f : b.flipped) EXPECT_EQ(f, 0);
+}
+
+TEST(BatchLoader, BackgroundBatchesEqualTheSynchronousOnesWhateverTheWorkerCount) {
+  const test::TempDir dir("loader");
+  test::write_pairs(dir.path() / "p", 5, 90, 3);
+  const PairDataset d = PairDataset::open({{dir.str("p")}}, true, "data.train");
+  DataConfig data;
+  data.num_points = 64;
+  data.ground.method = data::GroundRemoval::kLabels;
+  const ExampleSource source(d, data, 0.5);
+  ObjectiveConfig objective;
+  objective.type = ObjectiveType::kSupervised;
+  for (std::int64_t workers : {1, 3}) {
+    BatchLoader loader(source, objective, 3, 4, 2, 9, workers);
+    for (std::int64_t step = 2; step <= 9; ++step) {
+      const Batch got = loader.next();
+      const Batch want = source.batch(training_plan(step, 3, d, 4, objective), step);
+      EXPECT_EQ(got.step, step);
+      EXPECT_TRUE(at::equal(got.pos1, want.pos1));
+      EXPECT_TRUE(at::equal(got.pos2, want.pos2));
+      EXPECT_TRUE(at::equal(got.flow, want.flow));
+      EXPECT_EQ(got.items, want.items);
+    }
+    EXPECT_THROW(loader.next(), core::Error);
+  }
+}
+
+TEST(BatchLoader, AReadErrorSurfacesAtItsStepNamingTheFile) {
+  const test::TempDir dir("loader_error");
+  test::write_pairs(dir.path() / "p", 2, 90, 5);
+  const PairDataset d = PairDataset::open({{dir.str("p")}}, true, "data.train");
+  std::FILE* f = std::fopen(dir.str("p/000001.npz").c_str(), "wb");
+  std::fputs("garbage", f);
+  std::fclose(f);
+  DataConfig data;
+  data.num_points = 64;
+  data.ground.method = data::GroundRemoval::kNone;
+  const ExampleSource source(d, data, 0.0);
+  ObjectiveConfig objective;
+  BatchLoader loader(source, objective, 2, 1, 1, 3, 2);
+  try {
+    loader.next();
+    FAIL() << "expected an error";
+  } catch (const core::FileError& e) {
+    EXPECT_EQ(e.path(), dir.str("p/000001.npz"));
+  }
+}
+
+}  // namespace
+}  // namespace sceneflow::train

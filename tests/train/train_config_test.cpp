@@ -1,0 +1,113 @@
+#include "sceneflow/train/train_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include "sceneflow/core/error.hpp"
+
+namespace sceneflow::train {
+namespace {
+
+using nlohmann::json;
+
+json minimal() { return {{"data", {{"train", "/data/nuscenes-like/train"}}}}; }
+
+std::string error_of(const json& j) {
+  try {
+    train_config_from_json(j);
+  } catch (const core::ConfigError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+TEST(TrainConfig, DefaultsAreThePapers) {
+  const TrainConfig c = train_config_from_json(minimal());
+  EXPECT_EQ(c.data.num_points, 2048);
+  EXPECT_EQ(c.schedule.batch_size, 8);
+  EXPECT_DOUBLE_EQ(c.optim.lr, 1e-4);
+  EXPECT_DOUBLE_EQ(c.optim.beta1, 0.9);
+  EXPECT_DOUBLE_EQ(c.optim.beta2, 0.999);
+  EXPECT_DOUBLE_EQ(c.optim.eps, 1e-8);
+  EXPECT_EQ(c.objective.type, ObjectiveType::kSelfSupervised);
+  EXPECT_DOUBLE_EQ(c.objective.self_supervised.lambda, 0.5);
+  EXPECT_DOUBLE_EQ(c.objective.self_supervised.w_nn, 1.0);
+  EXPECT_DOUBLE_EQ(c.objective.self_supervised.w_cycle, 1.0);
+  EXPECT_DOUBLE_EQ(c.objective.flip_prob, 0.5);
+  EXPECT_FALSE(c.model.has_value());
+  ASSERT_EQ(c.data.train.size(), 1u);
+  EXPECT_EQ(c.data.train[0].path, "/data/nuscenes-like/train");
+}
+
+TEST(TrainConfig, RoundTripsThroughJson) {
+  json j = minimal();
+  j["objective"] = {{"type", "mixed"}, {"lambda", 0.75}, {"w_supervised", 2.0}};
+  j["data"]["sampling"] = "fps";
+  j["data"]["ground"] = "ransac";
+  j["data"]["val"] = json::array({{{"path", "/v"}, {"labels", false}, {"kind", "pairs"}}});
+  j["optim"] = {{"lr", 3e-4}, {"lr_decay", 0.5}, {"lr_decay_every", 100}, {"grad_clip", 10.0}};
+  j["schedule"] = {{"steps", 77}, {"best_metric", "loss"}};
+  j["model"] = nn::flownet3d_options_to_json(nn::FlowNet3DOptions().fc(64));
+  j["seed"] = 9;
+  const json once = train_config_to_json(train_config_from_json(j));
+  EXPECT_EQ(train_config_to_json(train_config_from_json(once)), once);
+  EXPECT_EQ(once["objective"]["type"], "mixed");
+  EXPECT_EQ(once["data"]["val"][0]["labels"], false);
+  EXPECT_EQ(once["schedule"]["steps"], 77);
+  EXPECT_EQ(once["model"]["fc"], 64);
+}
+
+TEST(TrainConfig, LearningRateDecaysStepwiseDownToTheFloor) {
+  OptimConfig o;
+  o.lr = 1.0;
+  o.lr_decay = 0.5;
+  o.lr_decay_every = 10;
+  o.lr_min = 0.2;
+  EXPECT_DOUBLE_EQ(o.learning_rate(1), 1.0);
+  EXPECT_DOUBLE_EQ(o.learning_rate(10), 1.0);
+  EXPECT_DOUBLE_EQ(o.learning_rate(11), 0.5);
+  EXPECT_DOUBLE_EQ(o.learning_rate(21), 0.25);
+  EXPECT_DOUBLE_EQ(o.learning_rate(31), 0.2);
+}
+
+TEST(TrainConfig, ErrorsNameTheKey) {
+  json j = minimal();
+  j["optim"] = {{"lr", -1.0}};
+  EXPECT_EQ(error_of(j).rfind("optim.lr: must be a finite number > 0", 0), 0u) << error_of(j);
+  j = minimal();
+  j["schedule"] = {{"batch_sise", 4}};
+  EXPECT_EQ(error_of(j), "schedule.batch_sise: unknown key");
+  j = minimal();
+  j["objective"] = {{"lambda", 2.0}};
+  EXPECT_EQ(error_of(j).rfind("objective.lambda: must lie in [0,1]", 0), 0u) << error_of(j);
+  j = minimal();
+  j["objective"] = {{"flip_prob", -0.1}};
+  EXPECT_EQ(error_of(j).rfind("objective.flip_prob:", 0), 0u) << error_of(j);
+  j = minimal();
+  j["objective"] = {{"type", "unsupervised"}};
+  EXPECT_EQ(error_of(j).rfind("objective.type: unknown value 'unsupervised'", 0), 0u) << error_of(j);
+  j = minimal();
+  j["data"]["num_points"] = "many";
+  EXPECT_EQ(error_of(j).rfind("data.num_points: expected an integer", 0), 0u) << error_of(j);
+  j = minimal();
+  j["data"]["ground"] = "grass";
+  EXPECT_EQ(error_of(j).rfind("data.ground:", 0), 0u) << error_of(j);
+  j = minimal();
+  j["model"] = {{"sa1", {{"npoint", 4096}}}};
+  EXPECT_EQ(error_of(j).rfind("data.num_points: must be >= model.sa1.npoint (4096)", 0), 0u) << error_of(j);
+  EXPECT_EQ(error_of(json{{"data", json::object()}}).rfind("data.train: required", 0), 0u);
+  EXPECT_EQ(error_of(json::object()).rfind("data: required", 0), 0u);
+  j = minimal();
+  j["data"]["train"] = json::array({{{"path", "/a"}, {"stride", 0}}});
+  EXPECT_EQ(error_of(j).rfind("data.train[0].stride: must be >= 1", 0), 0u) << error_of(j);
+}
+
+TEST(TrainConfig, RefusesATestSplitForValidation) {
+  json j = minimal();
+  j["data"]["val"] = "/data/kitti-like/test/";
+  EXPECT_EQ(error_of(j).rfind("data.val[0].path: '/data/kitti-like/test/' is a test split", 0), 0u) << error_of(j);
+  j["data"]["val"] = "/data/kitti-like/val";
+  EXPECT_EQ(error_of(j), "<no error>");
+}
+
+}  // namespace
+}  // namespace sceneflow::train

@@ -1,0 +1,266 @@
+#include "sceneflow/train/trainer.hpp"
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+#include <torch/optim/adam.h>
+
+#include <fstream>
+
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/train/checkpoint.hpp"
+#include "train_fixtures.hpp"
+
+namespace sceneflow::train {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::vector<json> read_log(const std::string& run, const std::string& type) {
+  std::vector<json> out;
+  std::ifstream in(fs::path(run) / "log.jsonl");
+  std::string line;
+  while (std::getline(in, line)) {
+    const json r = json::parse(line);
+    if (r.value("type", "") == type) out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<at::Tensor> weights(const std::string& model_file) {
+  std::vector<at::Tensor> out;
+  nn::FlowNet3D model = nn::load_model(model_file);
+  for (const auto& p : model->parameters()) out.push_back(p.detach().clone());
+  for (const auto& b : model->buffers()) out.push_back(b.detach().clone());
+  return out;
+}
+
+TrainRunOptions run_options(const std::string& out) {
+  TrainRunOptions o;
+  o.out_dir = out;
+  return o;
+}
+
+std::string error_of(const json& config, const TrainRunOptions& options) {
+  try {
+    run_training(config, options);
+  } catch (const core::Error& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+TEST(Trainer, ResumedRunReproducesTheUninterruptedRunBitForBit) {
+  const test::TempDir dir("resume");
+  test::write_sequences(dir.path() / "seqs", 2, 4, 80, 11);
+  const json config = test::small_config(dir.str("seqs"), "self_supervised");
+
+  run_training(config, run_options(dir.str("straight")));
+
+  TrainRunOptions first = run_options(dir.str("split"));
+  first.stop_at_step = 3;
+  const TrainSummary a = run_training(config, first);
+  EXPECT_EQ(a.last_step, 3);
+  EXPECT_FALSE(a.finished);
+  TrainRunOptions second = run_options(dir.str("split"));
+  second.resume = true;
+  const TrainSummary b = run_training(json(), second);
+  EXPECT_EQ(b.first_step, 4);
+  EXPECT_TRUE(b.finished);
+
+  const auto straight = read_log(dir.str("straight"), "train");
+  const auto split = read_log(dir.str("split"), "train");
+  ASSERT_EQ(straight.size(), 6u);
+  ASSERT_EQ(split.size(), 6u);
+  for (std::size_t i = 0; i < straight.size(); ++i) {
+    for (const char* key : {"step", "loss", "nn", "cycle", "grad_norm", "lr", "flipped"}) {
+      EXPECT_EQ(straight[i].at(key), split[i].at(key)) << key << " at record " << i;
+    }
+  }
+  const auto w1 = weights(dir.str("straight") + "/model-last.pt");
+  const auto w2 = weights(dir.str("split") + "/model-last.pt");
+  ASSERT_EQ(w1.size(), w2.size());
+  for (std::size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(at::equal(w1[i], w2[i])) << "tensor " << i;
+}
+
+TEST(Trainer, SelfSupervisedLossesDoNotDependOnTheStoredGroundTruth) {
+  // Two datasets with identical frames whose stored flow differs by a factor 1000: a self-supervised run
+  // that could see the flow anywhere would log different numbers.
+  const test::TempDir dir("unreachable");
+  test::write_pairs(dir.path() / "a", 3, 80, 21, 1.0f);
+  test::write_pairs(dir.path() / "b", 3, 80, 21, 1000.0f);
+  json config_a = test::small_config(dir.str("a"), "self_supervised");
+  json config_b = test::small_config(dir.str("b"), "self_supervised");
+  config_a["schedule"]["steps"] = config_b["schedule"]["steps"] = 3;
+  run_training(config_a, run_options(dir.str("run_a")));
+  run_training(config_b, run_options(dir.str("run_b")));
+  const auto la = read_log(dir.str("run_a"), "train");
+  const auto lb = read_log(dir.str("run_b"), "train");
+  ASSERT_EQ(la.size(), 3u);
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    EXPECT_EQ(la[i].at("loss"), lb[i].at("loss"));
+    EXPECT_FALSE(la[i].contains("supervised"));
+  }
+  // The same data trained with supervision does read the flow.
+  json supervised = test::small_config(dir.str("b"), "supervised");
+  supervised["schedule"]["steps"] = 1;
+  run_training(supervised, run_options(dir.str("run_sup")));
+  EXPECT_GT(read_log(dir.str("run_sup"), "train").at(0).at("supervised").get<double>(), 1e3);
+}
+
+TEST(Trainer, SequencesAreTrainedFromSweepsAloneNeverTheirGroundTruthFolder) {
+  const test::TempDir dir("poisoned");
+  test::write_sequences(dir.path() / "seqs", 2, 3, 80, 31, /*poisoned_truth=*/true);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["schedule"]["steps"] = 2;
+  const TrainSummary s = run_training(config, run_options(dir.str("run")));
+  EXPECT_TRUE(s.finished);
+  EXPECT_EQ(read_log(dir.str("run"), "start").at(0).at("train_pairs"), 4);
+}
+
+TEST(Trainer, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {
+  const test::TempDir dir("nan");
+  test::write_sequences(dir.path() / "seqs", 1, 4, 80, 41);
+  TrainRunOptions options = run_options(dir.str("run"));
+  options.loss_hook = [](std::int64_t step, at::Tensor& loss) {
+    if (step == 3) loss = loss * std::numeric_limits<float>::quiet_NaN();
+  };
+  const std::string message = error_of(test::small_config(dir.str("seqs"), "self_supervised"), options);
+  EXPECT_EQ(message.rfind("training stopped at step 3: the loss is nan", 0), 0u) << message;
+  EXPECT_NE(message.find("the last good checkpoint is " + dir.str("run") + "/checkpoint.pt (step 2)"),
+            std::string::npos)
+      << message;
+  const CheckpointInfo info = read_checkpoint_info(dir.str("run") + "/checkpoint.pt");
+  EXPECT_EQ(info.state.step, 2);
+  // model-last.pt is the checkpoint's model, loadable and finite.
+  for (const auto& t : weights(dir.str("run") + "/model-last.pt")) EXPECT_TRUE(at::isfinite(t).all().item<bool>());
+  EXPECT_EQ(read_log(dir.str("run"), "error").size(), 1u);
+}
+
+TEST(Trainer, ExplodingLearningRateIsCaughtBeforeABadCheckpointIsWritten) {
+  const test::TempDir dir("explode");
+  test::write_sequences(dir.path() / "seqs", 1, 4, 80, 51);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["optim"]["lr"] = 1e30;
+  config["schedule"]["checkpoint_every"] = 1;
+  const std::string message = error_of(config, run_options(dir.str("run")));
+  EXPECT_EQ(message.rfind("training stopped at step ", 0), 0u) << message;
+  const CheckpointInfo info = read_checkpoint_info(dir.str("run") + "/checkpoint.pt");
+  // Whatever was saved is finite; the failing step never reached the checkpoint.
+  for (const auto& t : weights(dir.str("run") + "/model-last.pt")) EXPECT_TRUE(at::isfinite(t).all().item<bool>());
+  EXPECT_LT(info.state.step, std::stoll(message.substr(std::string("training stopped at step ").size())));
+}
+
+TEST(Trainer, ValidationKeepsTheBestModelAndLogsLabelFreeLosses) {
+  const test::TempDir dir("val");
+  test::write_sequences(dir.path() / "seqs", 3, 3, 80, 61);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["data"]["val_fraction"] = 0.3;
+  config["schedule"]["val_every"] = 2;
+  config["schedule"]["steps"] = 4;
+  const TrainSummary s = run_training(config, run_options(dir.str("run")));
+  const auto val = read_log(dir.str("run"), "val");
+  ASSERT_EQ(val.size(), 2u);
+  EXPECT_EQ(val[0].at("pairs"), 2);  // one held-out sequence of 3 sweeps
+  EXPECT_TRUE(val[0].contains("nn") && val[0].contains("cycle"));
+  EXPECT_FALSE(val[0].contains("epe"));
+  EXPECT_EQ(val[0].at("metric"), "loss");
+  EXPECT_TRUE(fs::exists(dir.path() / "run" / "model-best.pt"));
+  EXPECT_GE(s.best_step, 2);
+  EXPECT_EQ(read_log(dir.str("run"), "start").at(0).at("train_pairs"), 4);
+}
+
+TEST(Trainer, SupervisedValidationReportsTheMetricsOnLabeledScenes) {
+  const test::TempDir dir("supval");
+  test::write_pairs(dir.path() / "train", 3, 80, 71);
+  test::write_pairs(dir.path() / "val", 2, 80, 81);
+  json config = test::small_config(dir.str("train"), "supervised");
+  config["data"]["val"] = dir.str("val");
+  config["schedule"]["val_every"] = 2;
+  config["schedule"]["steps"] = 2;
+  run_training(config, run_options(dir.str("run")));
+  const auto val = read_log(dir.str("run"), "val");
+  ASSERT_EQ(val.size(), 1u);
+  EXPECT_EQ(val[0].at("metric"), "epe");
+  EXPECT_GT(val[0].at("epe").get<double>(), 0.0);
+  EXPECT_EQ(val[0].at("value"), val[0].at("epe"));
+}
+
+TEST(Trainer, StageInitialisationStartsFromTheGivenModel) {
+  const test::TempDir dir("init");
+  test::write_sequences(dir.path() / "seqs", 1, 3, 80, 91);
+  nn::FlowNet3D pretrained(test::small_options().init_seed(77));
+  nn::save_model(pretrained, dir.str("pre.pt"));
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config.erase("model");  // taken from the --init file
+  config["optim"]["lr"] = 1e-12;  // the weights barely move: they must be the pre-trained ones
+  config["schedule"]["steps"] = 1;
+  TrainRunOptions options = run_options(dir.str("run"));
+  options.init_model = dir.str("pre.pt");
+  const TrainSummary s = run_training(config, options);
+  EXPECT_EQ(s.config["model"]["init_seed"], 77);
+  const auto after = weights(dir.str("run") + "/model-last.pt");
+  const auto before = weights(dir.str("pre.pt"));
+  EXPECT_TRUE(at::allclose(after[0], before[0], 0, 1e-6));
+}
+
+TEST(Trainer, ProblemsAreReportedBeforeAnyStepNamingThePathOrKey) {
+  const test::TempDir dir("preflight");
+  test::write_sequences(dir.path() / "seqs", 1, 3, 80, 101);
+  test::write_pairs(dir.path() / "pairs", 1, 80, 102);
+  fs::create_directories(dir.path() / "empty");
+
+  json config = test::small_config(dir.str("missing"), "self_supervised");
+  EXPECT_EQ(error_of(config, run_options(dir.str("r1"))), dir.str("missing") + ": no such folder");
+  config = test::small_config(dir.str("empty"), "self_supervised");
+  EXPECT_EQ(error_of(config, run_options(dir.str("r2"))).rfind(dir.str("empty") + ": holds no sweeps", 0), 0u);
+  config = test::small_config(dir.str("seqs"), "supervised");
+  EXPECT_EQ(error_of(config, run_options(dir.str("r3"))),
+            dir.str("seqs") + ": holds unlabeled sweep sequences, but the supervised objective needs labeled pairs");
+  config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["optim"]["lr"] = 0;
+  EXPECT_EQ(error_of(config, run_options(dir.str("r4"))).rfind("optim.lr: must be a finite number > 0", 0), 0u);
+
+  nn::FlowNet3D other(test::small_options().fc(8));
+  nn::save_model(other, dir.str("other.pt"));
+  config = test::small_config(dir.str("seqs"), "self_supervised");
+  TrainRunOptions with_init = run_options(dir.str("r5"));
+  with_init.init_model = dir.str("other.pt");
+  EXPECT_EQ(error_of(config, with_init),
+            dir.str("other.pt") + ": was built with other options than the config's model section (model.fc: 8 in "
+                                  "the file, 16 in the config)");
+
+  config = test::small_config(dir.str("pairs"), "self_supervised");
+  config["data"]["ground"] = "labels";
+  config["schedule"]["val_every"] = 5;
+  EXPECT_EQ(error_of(config, run_options(dir.str("r6"))).rfind("schedule.val_every: validation is on", 0), 0u);
+
+  for (const char* run : {"r1", "r2", "r3", "r4", "r5", "r6"}) {
+    EXPECT_FALSE(fs::exists(dir.path() / run / "checkpoint.pt")) << run;
+    EXPECT_FALSE(fs::exists(dir.path() / run / "log.jsonl")) << run;
+  }
+}
+
+TEST(Trainer, RefusesToOverwriteARunAndToResumeWithAnotherConfig) {
+  const test::TempDir dir("overwrite");
+  test::write_sequences(dir.path() / "seqs", 1, 3, 80, 111);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["schedule"]["steps"] = 2;
+  run_training(config, run_options(dir.str("run")));
+  EXPECT_EQ(error_of(config, run_options(dir.str("run"))).rfind(dir.str("run") + ": already holds a run", 0), 0u);
+  TrainRunOptions resume = run_options(dir.str("run"));
+  resume.resume = true;
+  json changed = config;
+  changed["optim"]["lr"] = 5e-4;
+  EXPECT_EQ(error_of(changed, resume).rfind("optim.lr: differs from the checkpoint's config", 0), 0u)
+      << error_of(changed, resume);
+  json longer = config;
+  longer["schedule"]["steps"] = 3;
+  const TrainSummary s = run_training(longer, resume);
+  EXPECT_EQ(s.first_step, 3);
+  EXPECT_EQ(s.last_step, 3);
+}
+
+}  // namespace
+}  // namespace sceneflow::train
