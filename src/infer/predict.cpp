@@ -102,8 +102,15 @@ Indices window(std::int64_t start, std::int64_t n, std::int64_t size) {
 }
 
 Indices sample(const core::Points& points, std::int64_t n, Sampling sampling, std::mt19937_64& rng) {
-  return sampling == Sampling::kFarthestPoint ? data::farthest_point_subsample(points, n)
-                                              : data::random_subsample(points.rows(), n, rng);
+  if (sampling == Sampling::kRandom || n >= points.rows()) {
+    // The FPS op repeats index 0 once every point is chosen; the data rule cycles, so use it for n >= N.
+    return sampling == Sampling::kRandom ? data::random_subsample(points.rows(), n, rng)
+                                         : data::farthest_point_subsample(points, n);
+  }
+  // The vectorised, parallel op (same start and tie rule as data::farthest_point_subsample).
+  const at::Tensor idx = ops::farthest_point_sample(to_tensor(points).unsqueeze(0), n).contiguous();
+  const std::int64_t* p = idx.data_ptr<std::int64_t>();
+  return Indices(p, p + n);
 }
 
 at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Tensor& pos2, const c10::Device& device) {
