@@ -50,7 +50,8 @@ core::FramePair street_pair(std::uint64_t seed) {
   pair.flow = core::Points::Zero(n + ground, 3);
   pair.flow->col(0).setConstant(0.8f);
   pair.pos2 = pair.pos1 + *pair.flow;
-  for (std::int64_t i = 0; i < n + ground; ++i) pair.pos2.row(i) += Eigen::RowVector3f(noise(rng), noise(rng), noise(rng));
+  for (std::int64_t i = 0; i < n + ground; ++i)
+    pair.pos2.row(i) += Eigen::RowVector3f(noise(rng), noise(rng), noise(rng));
   pair.labels["ground"].assign(static_cast<std::size_t>(n + ground), 0);
   for (std::int64_t i = n; i < n + ground; ++i) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
   pair.labels2["ground"] = pair.labels["ground"];
@@ -83,7 +84,8 @@ void run_steps(benchmark::State& state, train::ObjectiveType type) {
     adam.step();
     benchmark::DoNotOptimize(losses.total.item<float>());
   }
-  state.counters["pairs_per_s"] = benchmark::Counter(static_cast<double>(kBatch), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pairs_per_s"] =
+      benchmark::Counter(static_cast<double>(kBatch), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_SupervisedStep(benchmark::State& state) { run_steps(state, train::ObjectiveType::kSupervised); }
@@ -99,7 +101,8 @@ void BM_LoaderBatch(benchmark::State& state) {
     const fs::path d = fs::temp_directory_path() / ("sceneflow_train_bench_" + std::to_string(::getpid()));
     fs::create_directories(d);
     for (int i = 0; i < 16; ++i) {
-      io::write_kitti_sceneflow((d / (std::to_string(100 + i) + ".npz")).string(), street_pair(static_cast<std::uint64_t>(i)));
+      io::write_kitti_sceneflow((d / (std::to_string(100 + i) + ".npz")).string(),
+                                street_pair(static_cast<std::uint64_t>(i)));
     }
     return d;
   }();

@@ -40,6 +40,12 @@ struct EvalArgs {
   std::int64_t limit = 0;
 };
 
+// "run/model-last.pt": the run folder tells apart models of the same file name.
+std::string short_name(const std::string& path) {
+  const fs::path p(path);
+  return p.has_parent_path() ? (p.parent_path().filename() / p.filename()).string() : p.filename().string();
+}
+
 struct Method {
   std::string name;
   std::string kind;
@@ -64,7 +70,7 @@ std::string percent(double rate) { return fmt::format("{:.2f}", 100 * rate); }
 
 void print_row(const std::string& method, const std::string& subset, const eval::SubsetSummary& s) {
   const auto& p = s.per_point;
-  fmt::print("{:<24} {:<7} {:>9}  {:>8.4f} {:>9} {:>8} {:>8}   {:>6}  {:>8.4f} {:>9} {:>8} {:>8}\n", method, subset,
+  fmt::print("{:<36} {:<7} {:>9}  {:>8.4f} {:>9} {:>8} {:>8}   {:>6}  {:>8.4f} {:>9} {:>8} {:>8}\n", method, subset,
              p.count, p.epe(), percent(p.acc_strict_rate()), percent(p.acc_relaxed_rate()), percent(p.outlier_rate()),
              s.scenes, s.scene_epe, percent(s.scene_acc_strict), percent(s.scene_acc_relaxed),
              percent(s.scene_outliers));
@@ -116,7 +122,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                         {"methods", nlohmann::json::array()}};
   std::vector<eval::EvalResult> results;
   for (const Method& m : methods) {
-    ProgressDisplay progress("eval " + fs::path(m.name).filename().string(), global);
+    ProgressDisplay progress("eval " + short_name(m.name), global);
     results.push_back(eval::evaluate(files, m.predictor, options, progress.callback()));
     progress.finish();
     nlohmann::json j = results.back().to_json(a.per_scene || !a.json.empty());
@@ -127,11 +133,11 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
 
   fmt::print("{}: {} pairs, protocol {} (N = {}), ground {}, moving threshold {} m\n", a.dataset, files.size(),
              a.protocol, a.num_points, data::to_string(ground.method), a.moving_threshold);
-  fmt::print("{:<24} {:<7} {:>9}  {:>8} {:>9} {:>8} {:>8}   {:>6}  {:>8} {:>9} {:>8} {:>8}\n", "", "", "per point",
+  fmt::print("{:<36} {:<7} {:>9}  {:>8} {:>9} {:>8} {:>8}   {:>6}  {:>8} {:>9} {:>8} {:>8}\n", "", "", "per point",
              "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %", "scenes", "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %");
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
-    const std::string name = methods[i].kind == "model" ? fs::path(methods[i].name).filename().string() : methods[i].name;
+    const std::string name = methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
     print_row(name, "all", r.all);
     if (r.split_scenes > 0) {
       print_row("", "moving", r.moving);
@@ -141,9 +147,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   if (a.per_scene) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
       for (const auto& s : results[i].scenes) {
-        fmt::print("{:<24} {:<24} {:>7} points  EPE3D {:.4f}  ACC(0.05) {}%  moving EPE3D {:.4f} ({} points)\n",
-                   fs::path(methods[i].name).filename().string(), s.name, s.all.count, s.all.epe(),
-                   percent(s.all.acc_strict_rate()), s.moving.epe(), s.moving.count);
+        fmt::print("{:<36} {:<24} {:>7} points  EPE3D {:.4f}  ACC(0.05) {}%  moving EPE3D {:.4f} ({} points)\n",
+                   short_name(methods[i].name), s.name, s.all.count, s.all.epe(), percent(s.all.acc_strict_rate()),
+                   s.moving.epe(), s.moving.count);
       }
     }
   }
@@ -176,12 +182,15 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--sampling", a->sampling, "Subsampling for --protocol interpolate: fps or random")
       ->check(CLI::IsMember({"fps", "random"}))
       ->capture_default_str();
-  cmd->add_option("--batch-size", a->batch_size, "Windows per forward pass")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--batch-size", a->batch_size, "Windows per forward pass")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--ground", a->ground,
                   "Ground removal: auto (the stored mask when there is one, else none), labels, height, ransac, none")
       ->check(CLI::IsMember({"auto", "labels", "height", "ransac", "none"}))
       ->capture_default_str();
-  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")->capture_default_str();
+  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")
+      ->capture_default_str();
   cmd->add_option("--moving-threshold", a->moving_threshold,
                   "Moving/static split without \"moving\" labels: flow this far (m) from the fitted ego motion")
       ->check(CLI::PositiveNumber)

@@ -30,7 +30,8 @@ struct TrainArgs {
 
 std::string number(const nlohmann::json& record, const char* key, const char* format = "{:.5f}") {
   const auto it = record.find(key);
-  return it == record.end() || !it->is_number() ? std::string("-") : fmt::format(fmt::runtime(format), it->get<double>());
+  return it == record.end() || !it->is_number() ? std::string("-")
+                                                : fmt::format(fmt::runtime(format), it->get<double>());
 }
 
 void print_record(const nlohmann::json& r) {
@@ -47,9 +48,9 @@ void print_record(const nlohmann::json& r) {
   } else if (type == "val") {
     std::string metrics;
     if (r.contains("epe")) {
-      metrics = fmt::format("EPE3D {} m  ACC(0.05) {:.1f}%  ACC(0.1) {:.1f}%  Outliers {:.1f}%  ", number(r, "epe", "{:.4f}"),
-                            100 * r.value("acc_strict", 0.0), 100 * r.value("acc_relaxed", 0.0),
-                            100 * r.value("outliers", 0.0));
+      metrics = fmt::format("EPE3D {} m  ACC(0.05) {:.1f}%  ACC(0.1) {:.1f}%  Outliers {:.1f}%  ",
+                            number(r, "epe", "{:.4f}"), 100 * r.value("acc_strict", 0.0),
+                            100 * r.value("acc_relaxed", 0.0), 100 * r.value("outliers", 0.0));
     }
     fmt::print(stderr, "validation @ step {} ({} pairs): {}loss {}  nn {}  cycle {}{}\n", r.value("step", 0),
                r.value("pairs", 0), metrics, number(r, "loss"), number(r, "nn"), number(r, "cycle"),

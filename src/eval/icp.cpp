@@ -1,9 +1,8 @@
 #include "sceneflow/eval/icp.hpp"
 
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <nanoflann.hpp>
 #include <vector>
 
 namespace sceneflow::eval {

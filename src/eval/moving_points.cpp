@@ -6,9 +6,12 @@ namespace sceneflow::eval {
 
 std::string to_string(MotionSource source) {
   switch (source) {
-    case MotionSource::kNone: return "none";
-    case MotionSource::kLabels: return "labels";
-    case MotionSource::kEgoResidual: return "ego_residual";
+    case MotionSource::kNone:
+      return "none";
+    case MotionSource::kLabels:
+      return "labels";
+    case MotionSource::kEgoResidual:
+      return "ego_residual";
   }
   return "none";
 }

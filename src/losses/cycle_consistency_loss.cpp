@@ -18,8 +18,7 @@ at::Tensor anchor_points(const at::Tensor& moved, const at::Tensor& neighbours, 
   return moved * lambda + neighbours.detach() * (1.0 - lambda);
 }
 
-at::Tensor cycle_consistency_loss(const at::Tensor& start, const at::Tensor& reverse_flow,
-                                  const at::Tensor& origin) {
+at::Tensor cycle_consistency_loss(const at::Tensor& start, const at::Tensor& reverse_flow, const at::Tensor& origin) {
   detail::check_points(start, "start");
   detail::check_points(reverse_flow, "reverse_flow");
   detail::check_points(origin, "origin");

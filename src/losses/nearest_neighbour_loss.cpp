@@ -12,8 +12,8 @@ NearestNeighbours nearest_neighbours(const at::Tensor& moved, const at::Tensor& 
   detail::check_points(target, "target");
   TORCH_CHECK(moved.size(0) == target.size(0), "target: expected batch size ", moved.size(0), " (of moved), got ",
               target.size(0));
-  TORCH_CHECK(moved.scalar_type() == target.scalar_type(), "target: expected the dtype of moved (",
-              moved.scalar_type(), "), got ", target.scalar_type());
+  TORCH_CHECK(moved.scalar_type() == target.scalar_type(), "target: expected the dtype of moved (", moved.scalar_type(),
+              "), got ", target.scalar_type());
   TORCH_CHECK(target.size(1) > 0 || moved.size(1) == 0, "target: no points to be a nearest neighbour");
   // The correspondence is a hard assignment: no gradient through the search
   // (ICP-style, Section 3 "Nearest Neighbor Loss").

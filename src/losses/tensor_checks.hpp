@@ -17,10 +17,9 @@ inline void check_points(const at::Tensor& t, const char* name) {
 
 /// `b` has the same shape, dtype and device as `a`.
 inline void check_same(const at::Tensor& a, const char* name_a, const at::Tensor& b, const char* name_b) {
-  TORCH_CHECK(a.sizes() == b.sizes(), name_b, ": expected the shape of ", name_a, " ", a.sizes(), ", got ",
-              b.sizes());
-  TORCH_CHECK(a.scalar_type() == b.scalar_type(), name_b, ": expected the dtype of ", name_a, " (",
-              a.scalar_type(), "), got ", b.scalar_type());
+  TORCH_CHECK(a.sizes() == b.sizes(), name_b, ": expected the shape of ", name_a, " ", a.sizes(), ", got ", b.sizes());
+  TORCH_CHECK(a.scalar_type() == b.scalar_type(), name_b, ": expected the dtype of ", name_a, " (", a.scalar_type(),
+              "), got ", b.scalar_type());
   TORCH_CHECK(a.device() == b.device(), name_b, ": expected the device of ", name_a, " (", a.device(), "), got ",
               b.device());
 }

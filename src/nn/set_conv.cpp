@@ -18,9 +18,16 @@ SetConvImpl::SetConvImpl(SetConvOptions options, std::int64_t in_features, doubl
 }
 
 std::pair<at::Tensor, at::Tensor> SetConvImpl::sample_and_group(const at::Tensor& xyz) const {
-  at::NoGradGuard no_grad;
-  const at::Tensor picked = ops::farthest_point_sample(xyz, options_.npoint());
+  at::Tensor picked;
+  {
+    at::NoGradGuard no_grad;
+    picked = ops::farthest_point_sample(xyz, options_.npoint());
+  }
+  // The sampled centres keep their gradient (as the original's gather_point): the relative coordinates of every
+  // later layer depend on them, and the cycle loss differentiates the reverse pass with respect to its input
+  // points. Only the choice of points (sampling and grouping) is constant.
   const at::Tensor centres = ops::gather_points(xyz, picked);
+  at::NoGradGuard no_grad;
   at::Tensor idx;
   if (options_.knn()) {
     idx = std::get<1>(ops::knn(centres, xyz, options_.nsample()));

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <unordered_map>
@@ -41,6 +42,45 @@ std::int64_t uniform_index(std::mt19937_64& rng, std::int64_t count) {
   return std::uniform_int_distribution<std::int64_t>(0, count - 1)(rng);
 }
 
+// Mean distance from (a subsample of) window1 to its nearest point of pos2[start:start+n].
+double window_distance(const core::Points& window1, const core::Points& pos2, std::int64_t start, std::int64_t n) {
+  double sum = 0;
+  for (Eigen::Index i = 0; i < window1.rows(); ++i) {
+    float best = std::numeric_limits<float>::max();
+    for (std::int64_t j = start; j < start + n; ++j)
+      best = std::min(best, (window1.row(i) - pos2.row(j)).squaredNorm());
+    sum += std::sqrt(static_cast<double>(best));
+  }
+  return sum / static_cast<double>(std::max<Eigen::Index>(1, window1.rows()));
+}
+
+// The frame-2 window start whose points lie closest to the frame-1 window: a coarse scan over every start
+// (stride n/4), then a refinement around the best (stride n/32). Deterministic; ties keep the lower start.
+std::int64_t matched_window_start(const core::Points& pos1, std::int64_t start1, const core::Points& pos2,
+                                  std::int64_t n) {
+  const std::int64_t n2 = pos2.rows();
+  if (n2 <= n) return 0;
+  // 64 evenly spaced points of the frame-1 window are enough to score a candidate.
+  const std::int64_t probes = std::min<std::int64_t>(64, n);
+  core::Points window1(probes, 3);
+  for (std::int64_t i = 0; i < probes; ++i) window1.row(i) = pos1.row(start1 + i * n / probes);
+  std::int64_t best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  const auto scan = [&](std::int64_t from, std::int64_t to, std::int64_t stride) {
+    for (std::int64_t s = std::max<std::int64_t>(0, from); s <= std::min(to, n2 - n); s += stride) {
+      const double d = window_distance(window1, pos2, s, n);
+      if (d < best_distance) {
+        best_distance = d;
+        best = s;
+      }
+    }
+  };
+  scan(0, n2 - n, std::max<std::int64_t>(1, n / 4));
+  const std::int64_t coarse = best;
+  scan(coarse - n / 4, coarse + n / 4, std::max<std::int64_t>(1, n / 32));
+  return best;
+}
+
 void copy_points(const core::Points& points, float* dst) {
   std::memcpy(dst, points.data(), static_cast<std::size_t>(points.rows()) * 3 * sizeof(float));
 }
@@ -62,11 +102,13 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
       const std::int64_t m = std::min(n1, n2);
       std::int64_t start = 0;
       if (m > n) {
-        start = data.window_start == WindowStart::kAligned ? n * uniform_index(rng, m / n)
-                                                           : uniform_index(rng, m - n + 1);
+        start =
+            data.window_start == WindowStart::kAligned ? n * uniform_index(rng, m / n) : uniform_index(rng, m - n + 1);
       }
       idx1 = window_indices(start, n, n1);
-      idx2 = window_indices(start, n, n2);
+      const std::int64_t start2 =
+          data.window_pairing == WindowPairing::kMatched && n1 >= n ? matched_window_start(*p1, start, *p2, n) : start;
+      idx2 = window_indices(start2, n, n2);
       break;
     }
     case PointSampling::kRandom:
@@ -140,8 +182,8 @@ std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) co
     const auto it = cache_->pairs.find(item);
     if (it != cache_->pairs.end()) return it->second;
   }
-  auto pair = std::make_shared<const core::FramePair>(remove_ground_for_training(
-      dataset_.read(item, data_.drop_non_finite), data_.ground, dataset_.describe(item)));
+  auto pair = std::make_shared<const core::FramePair>(
+      remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, dataset_.describe(item)));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
   return pair;
@@ -185,7 +227,8 @@ Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step)
   if (any_labeled) {
     batch.flow = at::zeros({b, n, 3}, at::kFloat);
     for (std::int64_t s = 0; s < b; ++s) {
-      if (flows[static_cast<std::size_t>(s)]) copy_points(*flows[static_cast<std::size_t>(s)], batch.flow.data_ptr<float>() + s * n * 3);
+      if (flows[static_cast<std::size_t>(s)])
+        copy_points(*flows[static_cast<std::size_t>(s)], batch.flow.data_ptr<float>() + s * n * 3);
     }
   }
   batch.prepare_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -49,8 +49,7 @@ void open_checkpoint(const std::string& path, OpenedCheckpoint& opened) {
   }
   try {
     c10::IValue format, version;
-    if (!opened.archive.try_read("format", format) || !format.isString() ||
-        format.toStringRef() != kCheckpointFormat) {
+    if (!opened.archive.try_read("format", format) || !format.isString() || format.toStringRef() != kCheckpointFormat) {
       throw core::FileError(path, std::string("not a checkpoint (no '") + kCheckpointFormat + "' format tag)");
     }
     if (!opened.archive.try_read("version", version) || !version.isInt()) {
@@ -62,7 +61,8 @@ void open_checkpoint(const std::string& path, OpenedCheckpoint& opened) {
                                       std::to_string(kCheckpointVersion) + ")");
     }
     opened.info.config = parse_json(read_string(opened.archive, "config", path), "config", path);
-    opened.info.state = TrainState::from_json(parse_json(read_string(opened.archive, "state", path), "state", path), path);
+    opened.info.state =
+        TrainState::from_json(parse_json(read_string(opened.archive, "state", path), "state", path), path);
     try {
       opened.info.model_options = nn::flownet3d_options_from_json(
           parse_json(read_string(opened.archive, "model_options", path), "model options", path), "model");
@@ -81,6 +81,7 @@ nlohmann::json TrainState::to_json() const {
           {"best_step", best_step},
           {"best_value", best_value},
           {"interval_sums", interval_sums},
+          {"interval_counts", interval_counts},
           {"interval_steps", interval_steps}};
 }
 
@@ -91,6 +92,12 @@ TrainState TrainState::from_json(const nlohmann::json& json, const std::string& 
     s.best_step = json.at("best_step").get<std::int64_t>();
     s.best_value = json.at("best_value").is_null() ? 0.0 : json.at("best_value").get<double>();
     s.interval_sums = json.at("interval_sums").get<std::map<std::string, double>>();
+    if (json.contains("interval_counts")) {
+      s.interval_counts = json.at("interval_counts").get<std::map<std::string, std::int64_t>>();
+    } else {  // written before per-term counts existed: every term was in every step
+      const auto steps = json.at("interval_steps").get<std::int64_t>();
+      for (const auto& item : s.interval_sums) s.interval_counts[item.first] = steps;
+    }
     s.interval_steps = json.at("interval_steps").get<std::int64_t>();
   } catch (const nlohmann::json::exception& e) {
     throw core::FileError(path, std::string("checkpoint state is incomplete: ") + e.what());

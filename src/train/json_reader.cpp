@@ -1,7 +1,8 @@
 #include "json_reader.hpp"
 
-#include <cmath>
 #include <fmt/core.h>
+
+#include <cmath>
 
 #include "sceneflow/core/error.hpp"
 

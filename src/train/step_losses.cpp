@@ -15,8 +15,9 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   const at::Tensor pos2 = batch.pos2.to(device);
   const at::Tensor truth = batch.flow.defined() ? batch.flow.to(device) : at::Tensor();
   // Slots without labels are masked out of Eq. 1 (mixed batches).
-  const at::Tensor mask =
-      batch.labeled.defined() ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)}) : at::Tensor();
+  const at::Tensor mask = batch.labeled.defined()
+                              ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
+                              : at::Tensor();
   const losses::FlowFunction g = [&model](const at::Tensor& from, const at::Tensor& to) {
     return model->forward(from, to);
   };

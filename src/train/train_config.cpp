@@ -1,9 +1,10 @@
 #include "sceneflow/train/train_config.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fmt/core.h>
 
 #include "json_reader.hpp"
 #include "sceneflow/core/error.hpp"
@@ -39,6 +40,8 @@ constexpr std::pair<const char*, PointSampling> kSamplings[] = {
     {"window", PointSampling::kWindow}, {"random", PointSampling::kRandom}, {"fps", PointSampling::kFarthestPoint}};
 constexpr std::pair<const char*, WindowStart> kWindowStarts[] = {{"random", WindowStart::kRandom},
                                                                  {"aligned", WindowStart::kAligned}};
+constexpr std::pair<const char*, WindowPairing> kWindowPairings[] = {{"same", WindowPairing::kSame},
+                                                                     {"matched", WindowPairing::kMatched}};
 constexpr std::pair<const char*, ObjectiveType> kObjectives[] = {{"supervised", ObjectiveType::kSupervised},
                                                                  {"self_supervised", ObjectiveType::kSelfSupervised},
                                                                  {"mixed", ObjectiveType::kMixed}};
@@ -99,12 +102,14 @@ DataConfig read_data(const json& j) {
   d.train = read_sources(r.get("train"), "data.train", false);
   d.val = read_sources(r.get("val"), "data.val", true);
   std::string sampling = to_string(d.sampling), window_start = to_string(d.window_start);
+  std::string window_pairing = to_string(d.window_pairing);
   std::string ground = data::to_string(d.ground.method);
   r.read("val_fraction", d.val_fraction);
   r.read("val_scenes", d.val_scenes);
   r.read("num_points", d.num_points);
   r.read("sampling", sampling);
   r.read("window_start", window_start);
+  r.read("window_pairing", window_pairing);
   r.read("ground", ground);
   double height = d.ground.height_threshold, inlier = d.ground.ransac.inlier_distance;
   double candidate_max_z = d.ground.ransac.candidate_max_z;
@@ -123,6 +128,7 @@ DataConfig read_data(const json& j) {
   detail::require_at_least("data.num_points", d.num_points, 1);
   d.sampling = parse_point_sampling(sampling, "data.sampling");
   d.window_start = parse_window_start(window_start, "data.window_start");
+  d.window_pairing = parse_window_pairing(window_pairing, "data.window_pairing");
   d.ground.method = data::parse_ground_removal(ground, "data.ground");
   d.ground.height_threshold = static_cast<float>(height);
   detail::require_positive("data.ransac_inlier_distance", inlier);
@@ -214,6 +220,10 @@ WindowStart parse_window_start(const std::string& text, const std::string& key) 
   return parse_enum(text, key, kWindowStarts);
 }
 std::string to_string(WindowStart start) { return enum_name(start, kWindowStarts); }
+WindowPairing parse_window_pairing(const std::string& text, const std::string& key) {
+  return parse_enum(text, key, kWindowPairings);
+}
+std::string to_string(WindowPairing pairing) { return enum_name(pairing, kWindowPairings); }
 ObjectiveType parse_objective_type(const std::string& text, const std::string& key) {
   return parse_enum(text, key, kObjectives);
 }
@@ -259,6 +269,7 @@ json train_config_to_json(const TrainConfig& c) {
                {"num_points", c.data.num_points},
                {"sampling", to_string(c.data.sampling)},
                {"window_start", to_string(c.data.window_start)},
+               {"window_pairing", to_string(c.data.window_pairing)},
                {"ground", data::to_string(c.data.ground.method)},
                {"height_threshold", float_value(c.data.ground.height_threshold)},
                {"ransac_inlier_distance", float_value(c.data.ground.ransac.inlier_distance)},
@@ -267,9 +278,12 @@ json train_config_to_json(const TrainConfig& c) {
                {"cache_size", c.data.cache_size},
                {"workers", c.data.workers}};
   const auto& ss = c.objective.self_supervised;
-  json objective = {{"type", to_string(c.objective.type)}, {"w_nn", ss.w_nn},
-                    {"w_cycle", ss.w_cycle},               {"lambda", ss.lambda},
-                    {"flip_prob", c.objective.flip_prob},  {"w_supervised", c.objective.w_supervised}};
+  json objective = {{"type", to_string(c.objective.type)},
+                    {"w_nn", ss.w_nn},
+                    {"w_cycle", ss.w_cycle},
+                    {"lambda", ss.lambda},
+                    {"flip_prob", c.objective.flip_prob},
+                    {"w_supervised", c.objective.w_supervised}};
   const auto& o = c.optim;
   json optim = {{"lr", o.lr},
                 {"beta1", o.beta1},

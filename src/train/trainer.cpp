@@ -193,13 +193,6 @@ void probe_sources(const PairDataset& dataset, const ExampleSource& source) {
   }
 }
 
-struct Run {
-  TrainConfig config;
-  json config_json;
-  fs::path dir;
-  nn::FlowNet3D model{nullptr};
-};
-
 }  // namespace
 
 TrainSummary run_training(const json& config_in, const TrainRunOptions& options) {
@@ -240,11 +233,11 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       const json want = structural(*config.model), have = structural(model->options());
       const std::string d = first_difference(want, have, "model");
       if (!d.empty()) {
-        throw core::FileError(options.init_model,
-                              fmt::format("was built with other options than the config's model section ({}: {} in "
-                                          "the file, {} in the config)",
-                                          d, value_at(json{{"model", have}}, d).dump(),
-                                          value_at(json{{"model", want}}, d).dump()));
+        throw core::FileError(
+            options.init_model,
+            fmt::format("was built with other options than the config's model section ({}: {} in "
+                        "the file, {} in the config)",
+                        d, value_at(json{{"model", have}}, d).dump(), value_at(json{{"model", want}}, d).dump()));
       }
       model->set_bn_momentum(config.model->bn_momentum());
     }
@@ -271,8 +264,8 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     val_source = std::make_unique<ExampleSource>(datasets.val, config.data, 0.0);
     probe_sources(datasets.val, *val_source);
   }
-  const BestMetric best_metric =
-      resolve_best_metric(config.schedule.best_metric, config.objective, !datasets.val.empty() && datasets.val.any_labeled());
+  const BestMetric best_metric = resolve_best_metric(config.schedule.best_metric, config.objective,
+                                                     !datasets.val.empty() && datasets.val.any_labeled());
   if (best_metric == BestMetric::kEpe && val_source && !datasets.val.any_labeled()) {
     throw core::ConfigError("schedule.best_metric", "epe needs labeled validation pairs");
   }
@@ -321,10 +314,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   std::int64_t last_checkpoint = options.resume ? state.step : 0;
   const auto fail = [&](std::int64_t step, const std::string& what) {
     const std::string where =
-        last_checkpoint > 0
-            ? fmt::format("the last good checkpoint is {} (step {})", checkpoint_path, last_checkpoint)
-            : fmt::format("no checkpoint was written yet (schedule.checkpoint_every = {})",
-                          config.schedule.checkpoint_every);
+        last_checkpoint > 0 ? fmt::format("the last good checkpoint is {} (step {})", checkpoint_path, last_checkpoint)
+                            : fmt::format("no checkpoint was written yet (schedule.checkpoint_every = {})",
+                                          config.schedule.checkpoint_every);
     const std::string message = fmt::format("training stopped at step {}: {}; {}", step, what, where);
     log.write({{"type", "error"}, {"step", step}, {"message", message}});
     throw core::Error(message);
@@ -358,8 +350,8 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     const double loss_value = losses.total.item<double>();
     if (!std::isfinite(loss_value)) {
       std::string terms;
-      for (const auto& [name, t] : {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn},
-                                    std::pair{"cycle", losses.cycle}}) {
+      for (const auto& [name, t] :
+           {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn}, std::pair{"cycle", losses.cycle}}) {
         if (t.defined()) terms += fmt::format("{}{} {}", terms.empty() ? "" : ", ", name, t.item<double>());
       }
       fail(step, fmt::format("the loss is {}{}", loss_value, terms.empty() ? "" : " (" + terms + ")"));
@@ -382,11 +374,15 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     state.step = step;
 
     // Interval sums feed the logged averages; they live in the checkpoint so a resume logs the same numbers.
-    state.interval_sums["loss"] += loss_value;
-    state.interval_sums["grad_norm"] += grad_norm;
-    for (const auto& [name, t] : {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn},
-                                  std::pair{"cycle", losses.cycle}}) {
-      if (t.defined()) state.interval_sums[name] += t.item<double>();
+    const auto accumulate = [&state](const std::string& name, double value) {
+      state.interval_sums[name] += value;
+      ++state.interval_counts[name];
+    };
+    accumulate("loss", loss_value);
+    accumulate("grad_norm", grad_norm);
+    for (const auto& [name, t] :
+         {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn}, std::pair{"cycle", losses.cycle}}) {
+      if (t.defined()) accumulate(name, t.item<double>());  // e.g. no labeled pair in a mixed batch
     }
     ++state.interval_steps;
 
@@ -399,11 +395,15 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       const double interval = std::chrono::duration<double>(now - interval_started).count();
       const double per_step = elapsed / static_cast<double>(step - summary.first_step + 1);
       json record = {{"type", "train"}, {"step", step}, {"steps", total}, {"lr", lr}};
-      for (const auto& [name, sum] : state.interval_sums) record[name] = sum / static_cast<double>(state.interval_steps);
+      for (const auto& [name, sum] : state.interval_sums) {
+        record[name] = sum / static_cast<double>(state.interval_counts.at(name));
+      }
       record["averaged_steps"] = state.interval_steps;
-      const auto local_steps = static_cast<double>(std::min<std::int64_t>(state.interval_steps, step - summary.first_step + 1));
+      const auto local_steps =
+          static_cast<double>(std::min<std::int64_t>(state.interval_steps, step - summary.first_step + 1));
       record["s_per_step"] = interval / local_steps;
-      record["samples_per_s"] = local_steps * static_cast<double>(config.schedule.batch_size) / std::max(interval, 1e-9);
+      record["samples_per_s"] =
+          local_steps * static_cast<double>(config.schedule.batch_size) / std::max(interval, 1e-9);
       record["data_wait_s"] = interval_wait / local_steps;
       record["data_prepare_s"] = interval_prepare / local_steps;
       record["flipped"] = interval_flipped;
@@ -411,13 +411,15 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       record["eta"] = format_duration(per_step * static_cast<double>(total - step));
       log.write(record);
       state.interval_sums.clear();
+      state.interval_counts.clear();
       state.interval_steps = 0;
       interval_started = now;
       interval_wait = interval_prepare = 0;
       interval_flipped = 0;
     }
 
-    if (!parameters_finite(model)) fail(step, "the weights became non-finite after the update (learning rate too high?)");
+    if (!parameters_finite(model))
+      fail(step, "the weights became non-finite after the update (learning rate too high?)");
 
     if (val_source && config.schedule.val_every > 0 && (step % config.schedule.val_every == 0 || step == total)) {
       const ValidationResult v = validate(model, *val_source, config.objective, config.schedule.batch_size,

@@ -84,7 +84,9 @@ TEST(Baselines, ZeroFlowScoresTheMagnitudeOfTheTruthAndIcpRecoversARigidScene) {
   // A rigidly translated grid: ICP's flow is the truth.
   core::FramePair rigid;
   rigid.pos1.resize(400, 3);
-  for (int i = 0; i < 400; ++i) rigid.pos1.row(i) << static_cast<float>(i % 20) * 0.5f, static_cast<float>(i / 20) * 0.5f, static_cast<float>((i * 7) % 5) * 0.3f;
+  for (int i = 0; i < 400; ++i)
+    rigid.pos1.row(i) << static_cast<float>(i % 20) * 0.5f, static_cast<float>(i / 20) * 0.5f,
+        static_cast<float>((i * 7) % 5) * 0.3f;
   rigid.flow = core::Points::Zero(400, 3);
   rigid.flow->rowwise() += Eigen::RowVector3f(0.2f, -0.1f, 0.f);
   rigid.pos2 = rigid.pos1 + *rigid.flow;

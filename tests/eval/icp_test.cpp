@@ -15,10 +15,18 @@ core::Points scene(std::int64_t n, std::uint64_t seed) {
   core::Points p(n, 3);
   for (std::int64_t i = 0; i < n; ++i) {
     switch (i % 4) {
-      case 0: p.row(i) << u(rng), 6.f, h(rng); break;
-      case 1: p.row(i) << -6.f, u(rng), h(rng); break;
-      case 2: p.row(i) << u(rng), u(rng), 0.f; break;
-      default: p.row(i) << 2.f + 0.2f * u(rng), -2.f + 0.2f * u(rng), h(rng); break;
+      case 0:
+        p.row(i) << u(rng), 6.f, h(rng);
+        break;
+      case 1:
+        p.row(i) << -6.f, u(rng), h(rng);
+        break;
+      case 2:
+        p.row(i) << u(rng), u(rng), 0.f;
+        break;
+      default:
+        p.row(i) << 2.f + 0.2f * u(rng), -2.f + 0.2f * u(rng), h(rng);
+        break;
     }
   }
   return p;

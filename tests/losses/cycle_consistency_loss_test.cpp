@@ -44,9 +44,9 @@ TEST(CycleConsistencyLoss, IsTheMeanSquaredDistanceBackToTheOrigin) {
 TEST(CycleConsistencyLoss, GradientMatchesCentralDifferences) {
   const at::Tensor origin = test::uniform_cloud(2, 6, 51, at::kDouble, 2, 2, 2);
   const at::Tensor reverse = test::uniform_features(2, 6, 3, 52, at::kDouble);
-  const auto result = test::numeric_gradcheck(
-      [&](const at::Tensor& s) { return cycle_consistency_loss(s, reverse, origin); },
-      test::uniform_cloud(2, 6, 53, at::kDouble, 2, 2, 2));
+  const auto result =
+      test::numeric_gradcheck([&](const at::Tensor& s) { return cycle_consistency_loss(s, reverse, origin); },
+                              test::uniform_cloud(2, 6, 53, at::kDouble, 2, 2, 2));
   EXPECT_LT(result.max_abs_error, 1e-8);
   EXPECT_GT(result.max_abs_grad, 1e-3);
 }

@@ -60,9 +60,9 @@ TEST(NearestNeighbourLoss, MatchesBruteForceOnRandomClouds) {
 TEST(NearestNeighbourLoss, GradientFlowsThroughMovedPointsAndMatchesCentralDifferences) {
   const at::Tensor pos1 = test::uniform_cloud(2, 12, 31, at::kDouble, 3, 3, 1);
   const at::Tensor pos2 = test::uniform_cloud(2, 15, 32, at::kDouble, 3, 3, 1);
-  const auto result = test::numeric_gradcheck(
-      [&](const at::Tensor& flow) { return nearest_neighbour_loss(pos1 + flow, pos2); },
-      test::uniform_features(2, 12, 3, 33, at::kDouble) * 0.1);
+  const auto result =
+      test::numeric_gradcheck([&](const at::Tensor& flow) { return nearest_neighbour_loss(pos1 + flow, pos2); },
+                              test::uniform_features(2, 12, 3, 33, at::kDouble) * 0.1);
   EXPECT_LT(result.max_abs_error, 1e-7);
   EXPECT_GT(result.max_abs_grad, 1e-3);
 }
@@ -78,11 +78,13 @@ TEST(NearestNeighbourLoss, GradientIsTwiceTheOffsetToTheNeighbourOverN) {
 }
 
 TEST(NearestNeighbourLoss, RejectsAnEmptyTargetAndMismatchedBatches) {
-  const std::string empty = test::error_message(
-      [] { nearest_neighbour_loss(at::zeros({1, 4, 3}), at::zeros({1, 0, 3})); });
+  const std::string empty = test::error_message([] {
+    nearest_neighbour_loss(at::zeros({1, 4, 3}), at::zeros({1, 0, 3}));
+  });
   EXPECT_NE(empty.find("target: no points"), std::string::npos) << empty;
-  const std::string batch = test::error_message(
-      [] { nearest_neighbour_loss(at::zeros({2, 4, 3}), at::zeros({1, 4, 3})); });
+  const std::string batch = test::error_message([] {
+    nearest_neighbour_loss(at::zeros({2, 4, 3}), at::zeros({1, 4, 3}));
+  });
   EXPECT_NE(batch.find("target: expected batch size 2"), std::string::npos) << batch;
 }
 

@@ -34,20 +34,20 @@ TEST(SupervisedLoss, MaskCountsOnlyTheSelectedPoints) {
 TEST(SupervisedLoss, GradientMatchesCentralDifferences) {
   const at::Tensor truth = test::uniform_features(2, 5, 3, 3, at::kDouble);
   const at::Tensor mask = at::tensor({1, 1, 0, 1, 1, 0, 1, 1, 1, 1}).view({2, 5});
-  const auto result = test::numeric_gradcheck(
-      [&](const at::Tensor& p) { return supervised_loss(p, truth, mask); }, test::uniform_features(2, 5, 3, 4, at::kDouble));
+  const auto result = test::numeric_gradcheck([&](const at::Tensor& p) { return supervised_loss(p, truth, mask); },
+                                              test::uniform_features(2, 5, 3, 4, at::kDouble));
   EXPECT_LT(result.max_abs_error, 1e-8);
   EXPECT_GT(result.max_abs_grad, 1e-3);
 }
 
 TEST(SupervisedLoss, RejectsMismatchedShapesNamingTheArgument) {
-  const std::string message =
-      test::error_message([] { supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 5, 3})); });
+  const std::string message = test::error_message([] { supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 5, 3})); });
   EXPECT_NE(message.find("truth: expected the shape of predicted"), std::string::npos) << message;
   const std::string bad_rank = test::error_message([] { supervised_loss(at::zeros({4, 3}), at::zeros({4, 3})); });
   EXPECT_NE(bad_rank.find("predicted: expected shape [B,N,3]"), std::string::npos) << bad_rank;
-  const std::string bad_mask = test::error_message(
-      [] { supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 4, 3}), at::ones({1, 5})); });
+  const std::string bad_mask = test::error_message([] {
+    supervised_loss(at::zeros({1, 4, 3}), at::zeros({1, 4, 3}), at::ones({1, 5}));
+  });
   EXPECT_NE(bad_mask.find("mask: expected shape [B,N]"), std::string::npos) << bad_mask;
 }
 

@@ -57,6 +57,22 @@ TEST(PrepareExample, AlignedWindowsAreTheEvaluationChunks) {
   EXPECT_EQ(starts, (std::set<int>{0, 16, 32, 48}));  // 70 / 16 = 4 full chunks
 }
 
+TEST(PrepareExample, MatchedPairingFindsTheFrameTwoWindowWhoseOrderDrifted) {
+  // Frame 2 holds the same line of points, but its indices run 37 ahead: x = j - 37 at index j.
+  core::FramePair pair = numbered_pair(200, 260);
+  for (int j = 0; j < 260; ++j) pair.pos2.row(j) << static_cast<float>(j - 37), 0.5f, 0.f;
+  DataConfig d = window_config(32);
+  d.window_pairing = WindowPairing::kMatched;
+  for (std::uint64_t seed = 0; seed < 10; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Example matched = prepare_example(pair, d, false, rng);
+    for (int i = 0; i < 32; ++i) ASSERT_FLOAT_EQ(matched.pos2(i, 0), matched.pos1(i, 0)) << "seed " << seed;
+    std::mt19937_64 same_rng(seed);
+    const Example same = prepare_example(pair, window_config(32), false, same_rng);
+    EXPECT_FLOAT_EQ(same.pos2(0, 0), same.pos1(0, 0) - 37.f);
+  }
+}
+
 TEST(PrepareExample, ShortCloudsRepeatTheirIndicesCyclically) {
   const core::FramePair pair = numbered_pair(5, 7);
   std::mt19937_64 rng(1);

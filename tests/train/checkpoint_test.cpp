@@ -31,6 +31,7 @@ TrainState sample_state(std::int64_t step) {
   s.best_step = step - 1;
   s.best_value = 0.125;
   s.interval_sums = {{"loss", 1.5}, {"nn", 0.75}};
+  s.interval_counts = {{"loss", 2}, {"nn", 1}};
   s.interval_steps = 2;
   return s;
 }
@@ -50,6 +51,7 @@ TEST(Checkpoint, RestoresWeightsOptimiserStateAndConfigExactly) {
   EXPECT_EQ(info.state.step, 7);
   EXPECT_EQ(info.state.best_step, 6);
   EXPECT_EQ(info.state.interval_sums.at("nn"), 0.75);
+  EXPECT_EQ(info.state.interval_counts.at("nn"), 1);
   const auto p1 = model->parameters(), p2 = restored->parameters();
   for (std::size_t i = 0; i < p1.size(); ++i) ASSERT_TRUE(at::equal(p1[i], p2[i])) << i;
   const auto b1 = model->buffers(), b2 = restored->buffers();
@@ -96,7 +98,10 @@ TEST(Checkpoint, CorruptForeignAndMismatchedFilesAreReportedWithThePath) {
     return std::string("<no error>");
   };
   std::ofstream(dir.str("junk.pt")) << "not a checkpoint";
-  EXPECT_EQ(message([&] { read_checkpoint_info(dir.str("junk.pt")); }).rfind(dir.str("junk.pt") + ": not a readable checkpoint", 0), 0u);
+  EXPECT_EQ(message([&] {
+              read_checkpoint_info(dir.str("junk.pt"));
+            }).rfind(dir.str("junk.pt") + ": not a readable checkpoint", 0),
+            0u);
   EXPECT_EQ(message([&] { read_checkpoint_info(dir.str("none.pt")); }).rfind(dir.str("none.pt") + ":", 0), 0u);
 
   nn::FlowNet3D model(test::small_options());

@@ -64,8 +64,9 @@ TEST(PairDataset, MissingOrEmptyFoldersAreReportedWithTheirPath) {
   std::filesystem::create_directories(dir.path() / "empty");
   EXPECT_EQ(error_of([&] { PairDataset::open({{dir.str("nope")}}, false, "data.train"); }),
             dir.str("nope") + ": no such folder");
-  EXPECT_EQ(error_of([&] { PairDataset::open({{dir.str("empty")}}, false, "data.train"); })
-                .rfind(dir.str("empty") + ": holds no sweeps", 0),
+  EXPECT_EQ(error_of([&] {
+              PairDataset::open({{dir.str("empty")}}, false, "data.train");
+            }).rfind(dir.str("empty") + ": holds no sweeps", 0),
             0u);
   DataSource pairs{dir.str("empty")};
   pairs.kind = SourceKind::kPairs;

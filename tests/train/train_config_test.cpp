@@ -42,6 +42,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   json j = minimal();
   j["objective"] = {{"type", "mixed"}, {"lambda", 0.75}, {"w_supervised", 2.0}};
   j["data"]["sampling"] = "fps";
+  j["data"]["window_pairing"] = "matched";
   j["data"]["ground"] = "ransac";
   j["data"]["val"] = json::array({{{"path", "/v"}, {"labels", false}, {"kind", "pairs"}}});
   j["optim"] = {{"lr", 3e-4}, {"lr_decay", 0.5}, {"lr_decay_every", 100}, {"grad_clip", 10.0}};
@@ -51,6 +52,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   const json once = train_config_to_json(train_config_from_json(j));
   EXPECT_EQ(train_config_to_json(train_config_from_json(once)), once);
   EXPECT_EQ(once["objective"]["type"], "mixed");
+  EXPECT_EQ(once["data"]["window_pairing"], "matched");
   EXPECT_EQ(once["data"]["val"][0]["labels"], false);
   EXPECT_EQ(once["schedule"]["steps"], 77);
   EXPECT_EQ(once["model"]["fc"], 64);

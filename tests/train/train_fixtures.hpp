@@ -79,7 +79,8 @@ inline void write_pairs(const fs::path& folder, int count, std::int64_t n, std::
   for (int i = 0; i < count; ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "%06d.npz", i);
-    io::write_kitti_sceneflow((folder / name).string(), synthetic_pair(n, 16, seed + static_cast<std::uint64_t>(i), flow_scale));
+    io::write_kitti_sceneflow((folder / name).string(),
+                              synthetic_pair(n, 16, seed + static_cast<std::uint64_t>(i), flow_scale));
   }
 }
 
@@ -118,11 +119,7 @@ inline void write_sequences(const fs::path& folder, int sequences, int sweeps, s
 inline nlohmann::json small_config(const std::string& train_folder, const std::string& objective) {
   nlohmann::json model = nn::flownet3d_options_to_json(small_options().init_seed(3));
   return {{"seed", 5},
-          {"data",
-           {{"train", train_folder},
-            {"num_points", 64},
-            {"ground", "none"},
-            {"workers", 2}}},
+          {"data", {{"train", train_folder}, {"num_points", 64}, {"ground", "none"}, {"workers", 2}}},
           {"model", model},
           {"objective", {{"type", objective}}},
           {"optim", {{"lr", 1e-3}}},

@@ -187,13 +187,39 @@ TEST(Trainer, SupervisedValidationReportsTheMetricsOnLabeledScenes) {
   EXPECT_EQ(val[0].at("value"), val[0].at("epe"));
 }
 
+TEST(Trainer, MixedObjectiveAddsTheSupervisedTermForLabeledPairsOnly) {
+  const test::TempDir dir("mixed");
+  test::write_pairs(dir.path() / "labeled", 2, 80, 121);
+  test::write_sequences(dir.path() / "seqs", 1, 3, 80, 122);
+  json config = test::small_config(dir.str("labeled"), "mixed");
+  config["data"]["train"] = json::array({dir.str("labeled"), dir.str("seqs")});
+  config["objective"]["flip_prob"] = 1.0;
+  config["schedule"]["steps"] = 2;
+  run_training(config, run_options(dir.str("run")));
+  const auto log = read_log(dir.str("run"), "train");
+  ASSERT_EQ(log.size(), 2u);
+  int with_supervised = 0;
+  for (const auto& r : log) {
+    ASSERT_TRUE(r.contains("nn") && r.contains("cycle"));
+    const double supervised = r.value("supervised", 0.0);
+    with_supervised += r.contains("supervised") ? 1 : 0;
+    EXPECT_NEAR(r.at("loss").get<double>(), supervised + r.at("nn").get<double>() + r.at("cycle").get<double>(), 1e-5);
+  }
+  EXPECT_GE(with_supervised, 1);
+  // Four pairs (2 labeled, 2 unlabeled) in two batches of two, flip probability 1: exactly the unlabeled flip.
+  EXPECT_EQ(log[0].at("flipped").get<int>() + log[1].at("flipped").get<int>(), 2);
+  // Without any labeled source the mixed objective is refused.
+  json unlabeled = test::small_config(dir.str("seqs"), "mixed");
+  EXPECT_EQ(error_of(unlabeled, run_options(dir.str("run2"))).rfind("objective.type: mixed needs", 0), 0u);
+}
+
 TEST(Trainer, StageInitialisationStartsFromTheGivenModel) {
   const test::TempDir dir("init");
   test::write_sequences(dir.path() / "seqs", 1, 3, 80, 91);
   nn::FlowNet3D pretrained(test::small_options().init_seed(77));
   nn::save_model(pretrained, dir.str("pre.pt"));
   json config = test::small_config(dir.str("seqs"), "self_supervised");
-  config.erase("model");  // taken from the --init file
+  config.erase("model");          // taken from the --init file
   config["optim"]["lr"] = 1e-12;  // the weights barely move: they must be the pre-trained ones
   config["schedule"]["steps"] = 1;
   TrainRunOptions options = run_options(dir.str("run"));
@@ -228,8 +254,9 @@ TEST(Trainer, ProblemsAreReportedBeforeAnyStepNamingThePathOrKey) {
   TrainRunOptions with_init = run_options(dir.str("r5"));
   with_init.init_model = dir.str("other.pt");
   EXPECT_EQ(error_of(config, with_init),
-            dir.str("other.pt") + ": was built with other options than the config's model section (model.fc: 8 in "
-                                  "the file, 16 in the config)");
+            dir.str("other.pt") +
+                ": was built with other options than the config's model section (model.fc: 8 in "
+                "the file, 16 in the config)");
 
   config = test::small_config(dir.str("pairs"), "self_supervised");
   config["data"]["ground"] = "labels";

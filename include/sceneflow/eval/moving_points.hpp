@@ -13,9 +13,9 @@ namespace sceneflow::eval {
 
 /// How the split was obtained.
 enum class MotionSource {
-  kNone,        ///< no split possible (no flow)
-  kLabels,      ///< the pair's "moving" labels (the simulator's: the point's object moves)
-  kEgoResidual, ///< ground-truth flow farther than the threshold from a robustly fitted ego motion
+  kNone,         ///< no split possible (no flow)
+  kLabels,       ///< the pair's "moving" labels (the simulator's: the point's object moves)
+  kEgoResidual,  ///< ground-truth flow farther than the threshold from a robustly fitted ego motion
 };
 std::string to_string(MotionSource source);
 

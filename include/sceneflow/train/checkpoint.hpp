@@ -25,9 +25,10 @@ struct TrainState {
   std::int64_t step = 0;       ///< steps completed
   std::int64_t best_step = 0;  ///< step of model-best.pt; 0 when there is none yet
   double best_value = 0;       ///< its validation value (lower is better)
-  /// Sums of the loss terms over the steps since the last log record, and their count, so that a resumed
-  /// run logs the same averages as an uninterrupted one.
+  /// Sums of the loss terms over the steps since the last log record, the number of steps each term was
+  /// computed in, and the number of steps, so that a resumed run logs the same averages as an uninterrupted one.
   std::map<std::string, double> interval_sums;
+  std::map<std::string, std::int64_t> interval_counts;
   std::int64_t interval_steps = 0;
 
   nlohmann::json to_json() const;

@@ -6,7 +6,7 @@
 ///     "seed": 0,
 ///     "data": {"train": [{"path": "...", "kind": "auto", "labels": true, "stride": 1}], "val": [...],
 ///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
-///              "window_start": "random", "ground": "labels", "height_threshold": -1.4,
+///              "window_start": "random", "window_pairing": "same", "ground": "labels", "height_threshold": -1.4,
 ///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
 ///     "objective": {"type": "self_supervised", "w_nn": 1, "w_cycle": 1, "lambda": 0.5, "flip_prob": 0.5,
@@ -67,6 +67,17 @@ enum class WindowStart {
 WindowStart parse_window_start(const std::string& text, const std::string& key);
 std::string to_string(WindowStart start);
 
+/// Which frame-2 window goes with the frame-1 window pos1[s:s+N].
+enum class WindowPairing {
+  kSame,  ///< pos2[s:s+N], the authors' loaders (and the chunk evaluation protocol)
+  /// pos2[s2:s2+N] with s2 minimising the mean nearest-neighbour distance from the frame-1 window: for sweeps
+  /// whose point orders drift apart between frames (e.g. azimuth-major scans after ground removal). Uses
+  /// only the two clouds, never labels.
+  kMatched,
+};
+WindowPairing parse_window_pairing(const std::string& text, const std::string& key);
+std::string to_string(WindowPairing pairing);
+
 struct DataConfig {
   std::vector<DataSource> train;
   /// Held-out validation scenes. Must not be a test split (a folder named "test" is refused).
@@ -77,6 +88,7 @@ struct DataConfig {
   std::int64_t num_points = 2048;
   PointSampling sampling = PointSampling::kWindow;
   WindowStart window_start = WindowStart::kRandom;
+  WindowPairing window_pairing = WindowPairing::kSame;
   data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
   bool drop_non_finite = false;
   std::int64_t cache_size = 100000;  ///< pairs kept in memory after reading and ground removal
