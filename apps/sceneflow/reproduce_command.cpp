@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 struct ReproduceArgs {
   std::string profile = "quick";
   std::string out;
-  std::string pretrained = "models/flownet3d-flying.pt";
+  std::string pretrained = "models/flownet3d-flying-small.pt";
   bool from_scratch = false;
   std::vector<std::string> overrides;
   std::string readme;

@@ -110,6 +110,19 @@ Indices within_box(const Points& points, const Eigen::Vector3f& lower, const Eig
   });
 }
 
+Indices within_azimuth(const Points& points, double fov_deg) {
+  if (!(fov_deg > 0.0)) throw core::Error("azimuth crop: the field of view must be positive, got " + std::to_string(fov_deg));
+  if (fov_deg >= 360.0) {
+    Indices all(static_cast<std::size_t>(points.rows()));
+    std::iota(all.begin(), all.end(), 0);
+    return all;
+  }
+  const double limit = fov_deg / 2.0 * 3.14159265358979323846 / 180.0;
+  return select_where(points, [limit](const Eigen::Vector3f& p) {
+    return std::abs(std::atan2(static_cast<double>(p.y()), static_cast<double>(p.x()))) <= limit;
+  });
+}
+
 Indices random_subsample(std::int64_t size, std::int64_t n, std::mt19937_64& rng) {
   if (n < 0) throw core::Error("random subsample: negative sample count " + std::to_string(n));
   if (n == 0) return {};

@@ -2,6 +2,7 @@
 
 #include <ATen/core/TensorBody.h>
 #include <fmt/core.h>
+#include <fmt/format.h>
 #include <torch/version.h>
 
 #include <Eigen/Core>
@@ -179,6 +180,32 @@ std::string compare(const ReportInputs& in, const std::vector<std::string>& ours
                      ours_name, base_name, a.mean, b.mean, margin);
 }
 
+// How a learned row stands against the trivial baselines (a gain over the pre-trained model can come from
+// undoing its wrong motion rather than from learning the flow).
+std::string against_baselines(const ReportInputs& in, const std::vector<std::pair<std::string, std::vector<std::string>>>& rows) {
+  const Metric& epe = kMetrics[0];
+  const Cell zero = cell(in, {"zero flow"}, epe), icp = cell(in, {"ICP (rigid)"}, epe);
+  if (zero.n == 0 || icp.n == 0) return "";
+  std::string best_name;
+  Cell best;
+  for (const auto& [name, keys] : rows) {
+    const Cell c = cell(in, keys, epe);
+    if (c.n > 0 && (best_name.empty() || c.mean < best.mean)) {
+      best = c;
+      best_name = name;
+    }
+  }
+  if (best_name.empty()) return "";
+  const auto relation = [&](const Cell& base) {
+    if (best.mean < base.mean - best.spread) return "below";
+    if (best.mean > base.mean + best.spread) return "above";
+    return "level with";
+  };
+  return fmt::format("Against the trivial baselines, the best learned row ({}, {:.4f} m) lies {} zero flow ({:.4f} m) "
+                     "and {} the single rigid motion fitted by ICP ({:.4f} m).",
+                     best_name, best.mean, relation(zero), zero.mean, relation(icp), icp.mean);
+}
+
 // ---------------------------------------------------------------- figures
 
 void epe_binned_figure(const ReportInputs& in, const std::vector<std::pair<std::string, std::string>>& models,
@@ -304,15 +331,34 @@ json write_report(const ReportInputs& in) {
   md << p.description << ".\n\n";
   md << fmt::format(
       "All numbers are measured on the simulated **kitti-like test split** ({} scenes, ground removed by its labels, "
-      "every remaining point of frame t scored, occluded ones included) with the authors' protocol: consecutive "
-      "{}-point windows of both frames centred on the mean of frame t, tail dropped. EPE3D, ACC and Outliers are "
+      "every remaining point of frame t scored, occluded ones included) with {}. EPE3D, ACC and Outliers are "
       "per point over the whole split. Where several seeds were run, cells read mean ± half the range over seeds. "
       "The paper's numbers were measured by the authors on **real KITTI** and are shown for reference only; "
       "their absolute values are not comparable with simulated data.\n\n",
-      in.test_files.size(), in.num_points);
+      in.test_files.size(),
+      p.protocol == "chunks"
+          ? fmt::format("the authors' protocol: consecutive {}-point windows of both frames centred on the mean of "
+                        "frame t, tail dropped",
+                        in.num_points)
+          : fmt::format("full-resolution inference: {} points of each frame sampled from the whole cloud, the flow "
+                        "interpolated (three nearest neighbours) to every point",
+                        in.num_points));
   md << fmt::format("Scaled down from the paper: {} points per frame (paper 2048), batch {} (paper 8), training steps "
-                    "per stage: nuscenes-like {}, kitti-like {}; datasets: {}.\n\n",
-                    p.num_points, p.batch_size, p.steps.value("nuscenes", 0), p.steps.value("kitti", 0), p.data.dump());
+                    "per stage: nuscenes-like {}, kitti-like {}; fine-tuning optimiser {}; nuscenes-like sweeps "
+                    "cropped to the forward {}° when trained on; datasets: {}.\n\n",
+                    p.num_points, p.batch_size, p.steps.value("nuscenes", 0), p.steps.value("kitti", 0),
+                    p.optim.empty() ? std::string("Adam lr 1e-4 (the paper's)") : p.optim.dump(),
+                    p.nuscenes_crop_fov_deg, p.data.dump());
+  if (!in.pretrained.empty() && fs::exists(in.pretrained)) {
+    const nn::FlowNet3DOptions m = nn::read_model_options(in.pretrained);
+    const auto widths = [](const std::vector<std::int64_t>& v) { return fmt::format("[{}]", fmt::join(v, ",")); };
+    md << fmt::format("Network (the pre-trained model's): sampled points {}/{}/{}/{}, widths sa1 {}, sa2 {}, flow "
+                      "embedding {}, sa3 {}, sa4 {} (paper: 1024/256/64/16 of 2048 points, widths [32,32,64], "
+                      "[64,64,128], [128,128,128], [128,128,256], [256,256,512]).\n\n",
+                      m.sa1().npoint(), m.sa2().npoint(), m.sa3().npoint(), m.sa4().npoint(), widths(m.sa1().mlp()),
+                      widths(m.sa2().mlp()), widths(m.flow_embedding().mlp()), widths(m.sa3().mlp()),
+                      widths(m.sa4().mlp()));
+  }
 
   const bool table1 = std::find(p.tables.begin(), p.tables.end(), "table1") != p.tables.end();
   if (table1) {
@@ -333,6 +379,14 @@ json write_report(const ReportInputs& in) {
     md << compare(in, seeded("nus-self+kitti-sup", p.seeds), seeded("kitti-sup", p.seeds),
                   "Self-supervised nuScenes-like training followed by supervised KITTI-like training",
                   "supervised KITTI-like training alone")
+       << " ";
+    md << compare(in, seeded("nus-self+kitti-self", p.seeds), {"zero flow"}, "Self-supervised training without labels",
+                  "zero flow")
+       << " ";
+    md << against_baselines(in, {{"KITTI-like supervised", seeded("kitti-sup", p.seeds)},
+                                 {"KITTI-like self-supervised", seeded("kitti-self", p.seeds)},
+                                 {"nuScenes-like + KITTI-like self-supervised", seeded("nus-self+kitti-self", p.seeds)},
+                                 {"nuScenes-like self + KITTI-like supervised", seeded("nus-self+kitti-sup", p.seeds)}})
        << "\n\n";
     report["tables"]["table1"] = table;
   }
@@ -429,7 +483,8 @@ json write_report(const ReportInputs& in) {
     nn::FlowNet3D ours = nn::load_model(ours_model);
     nn::FlowNet3D baseline = nn::load_model(in.pretrained);
     infer::InferenceOptions inference;
-    inference.protocol = infer::Protocol::kChunksAll;
+    inference.protocol = p.protocol == "chunks" ? infer::Protocol::kChunksAll : infer::Protocol::kInterpolate;
+    inference.sampling = infer::Sampling::kRandom;
     inference.num_points = p.num_points;
     inference.ground.method = data::GroundRemoval::kLabels;
     inference.device = in.options.device;

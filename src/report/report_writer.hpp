@@ -29,6 +29,13 @@ struct Profile {
   std::int64_t val_every = 0;
   std::int64_t render_scenes = 2;
   nlohmann::json pretrain;
+  /// "chunks": the authors' consecutive windows (training on index windows); "interpolate": N points sampled
+  /// from the whole cloud (training on random subsets), flow interpolated to every point.
+  std::string protocol = "chunks";
+  /// Forward field of view kept of the nuscenes-like 360° sweeps when training on them (360: all).
+  double nuscenes_crop_fov_deg = 360.0;
+  /// Adam settings of the fine-tuning stages (empty: the paper's, lr 1e-4).
+  nlohmann::json optim;
 };
 
 /// Per scored point of a whole test split: end-point error, ground-truth

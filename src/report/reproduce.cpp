@@ -30,7 +30,8 @@ namespace {
 
 Profile parse_profile(const json& j) {
   core::reject_unknown_keys(j, {"name", "description", "tables", "seeds", "ablation_seeds", "data_seed", "data",
-                                "num_points", "batch_size", "steps", "val_every", "render_scenes", "pretrain"},
+                                "num_points", "batch_size", "steps", "val_every", "render_scenes", "pretrain", "protocol",
+                                "nuscenes_crop_fov_deg", "optim"},
                             "profile");
   Profile p;
   const auto get = [&j](const char* key, auto fallback) {
@@ -50,6 +51,9 @@ Profile parse_profile(const json& j) {
     p.val_every = get("val_every", std::int64_t{0});
     p.render_scenes = get("render_scenes", std::int64_t{2});
     p.pretrain = get("pretrain", json::object());
+    p.protocol = get("protocol", std::string("chunks"));
+    p.nuscenes_crop_fov_deg = get("nuscenes_crop_fov_deg", 360.0);
+    p.optim = get("optim", json::object());
   } catch (const json::exception& e) {
     throw core::ConfigError("profile", std::string("wrong type: ") + e.what());
   }
@@ -58,6 +62,13 @@ Profile parse_profile(const json& j) {
       throw core::ConfigError("profile.tables", "unknown table '" + t + "' (table1, ablation, leave_one_out, lambda)");
     }
   }
+  if (p.protocol != "chunks" && p.protocol != "interpolate") {
+    throw core::ConfigError("profile.protocol", "must be chunks or interpolate, got '" + p.protocol + "'");
+  }
+  if (!(p.nuscenes_crop_fov_deg > 0 && p.nuscenes_crop_fov_deg <= 360)) {
+    throw core::ConfigError("profile.nuscenes_crop_fov_deg", "must lie in (0, 360]");
+  }
+  if (!p.optim.is_object()) throw core::ConfigError("profile.optim", "must be an object of optim keys");
   if (p.seeds.empty()) throw core::ConfigError("profile.seeds", "needs at least one seed");
   if (p.num_points <= 0) throw core::ConfigError("profile.num_points", "must be positive");
   if (p.batch_size <= 0) throw core::ConfigError("profile.batch_size", "must be positive");
@@ -175,13 +186,16 @@ class Pipeline {
       }
       d["ground"] = "height";
       d["height_threshold"] = -1.4;
+      d["crop_fov_deg"] = p_.nuscenes_crop_fov_deg;
+      // Sweeps in firing order: the same index window of the next sweep lies elsewhere, so pick it by geometry.
+      d["window_pairing"] = "matched";
     } else {  // flying
       d["train"] = json::array({{{"path", (data_dir(preset) / "train").string()}, {"kind", "pairs"}, {"labels", true}}});
       d["val"] = json::array({{{"path", (data_dir(preset) / "val").string()}, {"kind", "pairs"}, {"labels", true}}});
       d["ground"] = "none";
     }
     d["num_points"] = p_.num_points;
-    d["sampling"] = preset == "flying" ? "random" : "window";
+    d["sampling"] = preset == "flying" || p_.protocol == "interpolate" ? "random" : "window";
     return d;
   }
 
@@ -218,6 +232,7 @@ class Pipeline {
   std::string nuscenes_stage(const Variant& v, std::uint64_t seed) {
     json c = {{"data", data_section("nuscenes-like", false)}, {"objective", self_supervised(v)},
               {"schedule", schedule(p_.steps["nuscenes"].get<std::int64_t>())}};
+    if (!p_.optim.empty()) c["optim"] = p_.optim;
     return train(fmt::format("nuscenes-self-{}-s{}", v.name, seed), c, pretrained_, seed);
   }
 
@@ -226,6 +241,7 @@ class Pipeline {
     json c = {{"data", data_section("kitti-like", supervised)},
               {"objective", supervised ? json{{"type", "supervised"}} : self_supervised(v)},
               {"schedule", schedule(p_.steps["kitti"].get<std::int64_t>())}};
+    if (!p_.optim.empty()) c["optim"] = p_.optim;
     return train(fmt::format("{}-s{}", name, seed), c, init, seed);
   }
 
@@ -244,7 +260,8 @@ class Pipeline {
         predictor = eval::icp_predictor(ground);
       } else {
         infer::InferenceOptions inference;
-        inference.protocol = infer::Protocol::kChunks;
+        inference.protocol = p_.protocol == "chunks" ? infer::Protocol::kChunks : infer::Protocol::kInterpolate;
+        inference.sampling = infer::Sampling::kRandom;  // as the training subsets
         inference.num_points = p_.num_points;
         inference.batch_size = p_.batch_size;
         inference.ground = ground;
@@ -291,9 +308,16 @@ json Pipeline::run() {
     json c = {{"data", data_section("flying", true)},
               {"objective", {{"type", "supervised"}}},
               {"schedule", schedule(p_.steps.value("pretrain", std::int64_t{2000}))}};
+    if (p_.pretrain.contains("config")) {
+      // The training config the shipped model was made with, on this run's flying data.
+      const json data = c["data"];
+      c = core::load_json_file(p_.pretrain["config"].get<std::string>());
+      c["data"]["train"] = data["train"];
+      c["data"]["val"] = data["val"];
+    }
     if (p_.pretrain.contains("model")) c["model"] = p_.pretrain["model"];
     if (p_.pretrain.contains("optim")) c["optim"] = p_.pretrain["optim"];
-    if (!c.contains("model")) {
+    if (!c.contains("model") && fs::exists(o_.pretrained)) {
       // The shipped model's architecture, so that both routes give comparable rows.
       c["model"] = nn::flownet3d_options_to_json(nn::read_model_options(o_.pretrained));
     }

@@ -182,8 +182,10 @@ std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) co
     const auto it = cache_->pairs.find(item);
     if (it != cache_->pairs.end()) return it->second;
   }
-  auto pair = std::make_shared<const core::FramePair>(
-      remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, dataset_.describe(item)));
+  const std::string name = dataset_.describe(item);
+  auto pair = std::make_shared<const core::FramePair>(crop_for_training(
+      remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, name), data_.crop_fov_deg,
+      name));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
   return pair;

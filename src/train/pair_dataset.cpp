@@ -171,6 +171,16 @@ void PairDataset::append(const PairDataset& other) {
   entries_.insert(entries_.end(), other.entries_.begin(), other.entries_.end());
 }
 
+core::FramePair crop_for_training(const core::FramePair& pair, double fov_deg, const std::string& name) {
+  if (fov_deg >= 360.0) return pair;
+  core::FramePair out =
+      core::select_points(pair, data::within_azimuth(pair.pos1, fov_deg), data::within_azimuth(pair.pos2, fov_deg));
+  if (out.pos1.rows() == 0 || out.pos2.rows() == 0) {
+    throw core::FileError(name, "no points left in the forward field of view (data.crop_fov_deg)");
+  }
+  return out;
+}
+
 core::FramePair remove_ground_for_training(const core::FramePair& pair, const data::GroundRemovalOptions& options,
                                            const std::string& name) {
   if (options.method == data::GroundRemoval::kNone) return pair;

@@ -116,6 +116,7 @@ DataConfig read_data(const json& j) {
   r.read("height_threshold", height);
   r.read("ransac_inlier_distance", inlier);
   r.read("ransac_candidate_max_z", candidate_max_z);
+  r.read("crop_fov_deg", d.crop_fov_deg);
   r.read("drop_non_finite", d.drop_non_finite);
   r.read("cache_size", d.cache_size);
   r.read("workers", d.workers);
@@ -134,6 +135,9 @@ DataConfig read_data(const json& j) {
   detail::require_positive("data.ransac_inlier_distance", inlier);
   d.ground.ransac.inlier_distance = static_cast<float>(inlier);
   d.ground.ransac.candidate_max_z = static_cast<float>(candidate_max_z);
+  if (!(d.crop_fov_deg > 0.0 && d.crop_fov_deg <= 360.0)) {
+    throw core::ConfigError("data.crop_fov_deg", fmt::format("must lie in (0, 360], got {}", d.crop_fov_deg));
+  }
   detail::require_at_least("data.cache_size", d.cache_size, 0);
   detail::require_at_least("data.workers", d.workers, 1);
   if (d.workers > 64) throw core::ConfigError("data.workers", fmt::format("must be <= 64, got {}", d.workers));
@@ -274,6 +278,7 @@ json train_config_to_json(const TrainConfig& c) {
                {"height_threshold", float_value(c.data.ground.height_threshold)},
                {"ransac_inlier_distance", float_value(c.data.ground.ransac.inlier_distance)},
                {"ransac_candidate_max_z", float_value(c.data.ground.ransac.candidate_max_z)},
+               {"crop_fov_deg", c.data.crop_fov_deg},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},
                {"workers", c.data.workers}};

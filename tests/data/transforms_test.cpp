@@ -69,6 +69,16 @@ TEST(WithinRange, UsesHorizontalDistance) {
   EXPECT_EQ(within_range(p, 1.f, 10.f), (Indices{0}));
 }
 
+TEST(WithinAzimuth, KeepsTheForwardFieldOfViewInclusively) {
+  Points p(6, 3);
+  // ahead, 44 deg left, exactly 45 deg right, 46 deg left, behind, straight left
+  p << 10, 0, 0, 1, 0.9657f, 5, 1, -1, 0, 1, 1.0355f, 0, -5, 0.1f, 0, 0, 3, 0;
+  EXPECT_EQ(within_azimuth(p, 90.0), (Indices{0, 1, 2}));
+  EXPECT_EQ(within_azimuth(p, 181.0), (Indices{0, 1, 2, 3, 5}));
+  EXPECT_EQ(within_azimuth(p, 360.0), (Indices{0, 1, 2, 3, 4, 5}));
+  EXPECT_THROW(within_azimuth(p, 0.0), core::Error);
+}
+
 TEST(WithinBox, IsInclusive) {
   Points p(3, 3);
   p << 1, 1, 1, 1.0001f, 0, 0, -1, -1, -1;

@@ -99,5 +99,27 @@ TEST(PairDataset, GroundRemovalByLabelsNeedsTheLabels) {
             "x.npz: has no ground labels for both frames, which data.ground = labels needs");
 }
 
+TEST(PairDataset, ForwardCropKeepsEachFramesViewWithItsLabels) {
+  core::FramePair pair = test::synthetic_pair(30, 0, 4);
+  // Frame 1: points 0-9 behind the sensor; frame 2: points 20-29 behind.
+  for (Eigen::Index i = 0; i < 30; ++i) {
+    pair.pos1(i, 0) = i < 10 ? -5.0f - i : 5.0f + i;
+    pair.pos2(i, 0) = i >= 20 ? -5.0f - i : 5.0f + i;
+    pair.pos1(i, 1) = pair.pos2(i, 1) = 0.1f * i;
+  }
+  const core::FramePair front = crop_for_training(pair, 90.0, "x.npz");
+  ASSERT_EQ(front.pos1.rows(), 20);
+  ASSERT_EQ(front.pos2.rows(), 20);
+  EXPECT_FLOAT_EQ(front.pos1(0, 0), pair.pos1(10, 0));
+  EXPECT_FLOAT_EQ(front.pos2(19, 0), pair.pos2(19, 0));
+  ASSERT_TRUE(front.flow.has_value());
+  EXPECT_EQ(front.flow->rows(), 20);
+  EXPECT_FLOAT_EQ((*front.flow)(0, 2), (*pair.flow)(10, 2));
+  EXPECT_EQ(crop_for_training(pair, 360.0, "x.npz").pos1.rows(), 30);
+  for (Eigen::Index i = 0; i < 30; ++i) pair.pos1(i, 0) = -1.0f;
+  EXPECT_EQ(error_of([&] { crop_for_training(pair, 90.0, "x.npz"); }),
+            "x.npz: no points left in the forward field of view (data.crop_fov_deg)");
+}
+
 }  // namespace
 }  // namespace sceneflow::train

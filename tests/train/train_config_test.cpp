@@ -91,6 +91,9 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j["data"]["num_points"] = "many";
   EXPECT_EQ(error_of(j).rfind("data.num_points: expected an integer", 0), 0u) << error_of(j);
   j = minimal();
+  j["data"]["crop_fov_deg"] = 400.0;
+  EXPECT_EQ(error_of(j).rfind("data.crop_fov_deg: must lie in (0, 360]", 0), 0u) << error_of(j);
+  j = minimal();
   j["data"]["ground"] = "grass";
   EXPECT_EQ(error_of(j).rfind("data.ground:", 0), 0u) << error_of(j);
   j = minimal();

@@ -50,6 +50,11 @@ Indices off_plane(const Points& points, const Plane& plane, float inlier_distanc
 /// Indices of points whose horizontal range sqrt(x^2 + y^2) lies in [min_range, max_range].
 Indices within_range(const Points& points, float min_range, float max_range);
 
+/// Indices of points whose azimuth atan2(y, x) lies within ±fov_deg/2 of the +x axis (the forward direction of
+/// the sensor frame, e.g. a front camera's horizontal field of view). fov_deg >= 360 keeps every point.
+/// Throws core::Error unless fov_deg > 0.
+Indices within_azimuth(const Points& points, double fov_deg);
+
 /// Indices of points inside the axis-aligned box [lower, upper] (inclusive).
 Indices within_box(const Points& points, const Eigen::Vector3f& lower, const Eigen::Vector3f& upper);
 

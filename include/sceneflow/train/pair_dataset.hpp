@@ -58,6 +58,10 @@ class PairDataset {
 };
 
 /// Ground removal for training: like data::remove_ground, with errors naming the file.
+/// Keeps the points of each frame within the forward field of view `fov_deg` (360: the pair unchanged);
+/// an empty frame afterwards is a core::FileError naming `name`.
+core::FramePair crop_for_training(const core::FramePair& pair, double fov_deg, const std::string& name);
+
 core::FramePair remove_ground_for_training(const core::FramePair& pair, const data::GroundRemovalOptions& options,
                                            const std::string& name);
 

@@ -90,6 +90,9 @@ struct DataConfig {
   WindowStart window_start = WindowStart::kRandom;
   WindowPairing window_pairing = WindowPairing::kSame;
   data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
+  /// Keep only points within ±crop_fov_deg/2 of the sensor's +x axis in each frame, after ground removal
+  /// (e.g. 90 to train 360° sweeps on the front-camera view a KITTI-style test split scores); 360: no crop.
+  double crop_fov_deg = 360.0;
   bool drop_non_finite = false;
   std::int64_t cache_size = 100000;  ///< pairs kept in memory after reading and ground removal
   std::int64_t workers = 2;          ///< threads preparing batches while the network computes
