@@ -296,6 +296,12 @@ class Pipeline {
 };
 
 json Pipeline::run() {
+  // Checked before any data is written.
+  if (!o_.from_scratch && (o_.pretrained.empty() || !fs::exists(o_.pretrained))) {
+    throw core::FileError(o_.pretrained.empty() ? "--pretrained" : o_.pretrained,
+                          "pre-trained model not found (use --from-scratch to re-create it)");
+  }
+  if (!o_.from_scratch) nn::read_model_options(o_.pretrained);  // a file that is not a model fails here, early
   fs::create_directories(out_);
   const auto wall_start = std::chrono::steady_clock::now();
   make_data("kitti-like");

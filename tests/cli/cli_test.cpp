@@ -140,6 +140,30 @@ TEST(Cli, ConvertRejectsBadGroundMethod) {
   EXPECT_NE(r.output.find("--ground"), std::string::npos);
 }
 
+TEST(Cli, ReproduceRejectsABadProfileBeforeAnyWork) {
+  const std::string dir = temp_dir("bad_profile");
+  const std::string profile = dir + "/p.json";
+  {
+    std::FILE* f = std::fopen(profile.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(R"({"steps": {"nuscenes": 10, "kitti": 10}, "protocol": "windows"})", f);
+    std::fclose(f);
+  }
+  CliRun r = run("reproduce --profile " + profile + " --out " + dir + "/out");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("profile.protocol: must be chunks or interpolate"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out/data")) << "no dataset may be written for a bad profile";
+  r = run("reproduce --profile " + profile + " --set protocol=interpolate --set nuscenes_crop_fov_deg=0 --out " + dir +
+          "/out");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("profile.nuscenes_crop_fov_deg"), std::string::npos) << r.output;
+  r = run("reproduce --profile " + profile + " --set protocol=interpolate --pretrained " + dir +
+          "/missing.pt --out " + dir + "/out2");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("missing.pt"), std::string::npos) << r.output;
+}
+
 TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   const std::string dir = temp_dir("infer");
   nn::FlowNet3D model(test::small_options());
