@@ -37,8 +37,8 @@ for seed in $seeds; do
     if [[ -f "$run/checkpoint.pt" ]]; then start=(--resume); else start=(--init "$model"); fi
     echo "== $variant, seed $seed"
     "$sf" train configs/train/selfsup-nuscenes.json --out "$run" "${start[@]}" "${objective[@]}" \
-      --set seed="$seed" --set data.train[0].path="$out/data/nuscenes-like/train" \
-      --set data.val[0].path="$out/data/nuscenes-like/val" --set data.val_scenes=36 \
+      --set seed="$seed" --set data.train.0.path="$out/data/nuscenes-like/train" \
+      --set data.val.0.path="$out/data/nuscenes-like/val" --set data.val_scenes=36 \
       --set data.num_points="$points" --set data.sampling=random --set data.crop_fov_deg=90 \
       --set optim.lr="$lr" --set schedule.steps="$steps" --set schedule.batch_size="$batch" \
       --set schedule.log_every=25 --set schedule.val_every=$((steps / 3)) --set schedule.checkpoint_every=50
