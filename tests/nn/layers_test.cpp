@@ -180,6 +180,30 @@ TEST(LayerGradients, SetConvGradientsEqualTheLiteralReference) {
   for (std::size_t i = 0; i < fast.size(); ++i) EXPECT_LT(max_abs_diff(fast[i], slow[i]), kTol) << i;
 }
 
+// Gradients with respect to the input points, through the sampled centres as well as the neighbours, against
+// central differences of the whole layer (sampling and grouping included; k-NN grouping has no radius edge).
+TEST(LayerGradients, SetConvPointGradientsMatchFiniteDifferences) {
+  nn::SetConvOptions options(12, 3.0, 5, {6, 9});
+  options.knn(true);
+  nn::SetConv layer(options, 0, 0.1, 1e-3);
+  layer->to(at::kDouble);
+  const at::Tensor xyz = test::uniform_cloud(1, 40, 29, at::kDouble, 6.0, 6.0, 1.0).requires_grad_();
+  const at::Tensor r = test::uniform_features(1, 12, 9, 31, at::kDouble);
+  const auto loss = [&](const at::Tensor& points) { return (layer->forward(points, at::Tensor()).features * r).sum(); };
+  loss(xyz).backward();
+  const at::Tensor analytic = xyz.grad().clone();
+  at::NoGradGuard no_grad;
+  const double eps = 1e-6;
+  for (std::int64_t i = 0; i < xyz.numel(); i += 7) {
+    at::Tensor plus = xyz.detach().clone(), minus = xyz.detach().clone();
+    plus.view({-1})[i] += eps;
+    minus.view({-1})[i] -= eps;
+    const double numeric = (loss(plus).item<double>() - loss(minus).item<double>()) / (2 * eps);
+    const double a = analytic.view({-1})[i].item<double>();
+    EXPECT_NEAR(a, numeric, 1e-5 * std::max(1.0, std::abs(numeric))) << "coordinate " << i;
+  }
+}
+
 // The oneDNN backward takes a different route with one LibTorch thread; check both.
 class SharedMlpThreads : public ::testing::TestWithParam<int> {
  protected:
