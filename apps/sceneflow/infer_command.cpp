@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "render_support.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/io/cloud_file.hpp"
@@ -40,6 +41,7 @@ struct InferArgs {
   std::string ground_flow = "rigid";
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
+  std::string render;
 };
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -68,6 +70,26 @@ void write_prediction(const std::string& path, const core::FramePair& pair, cons
     for (std::size_t i = 0; i < colours.size(); ++i) field[i] = colours[i][static_cast<std::size_t>(c)];
   }
   io::write_cloud(path, cloud);
+}
+
+// The pair with frame t, frame t+1 and frame t moved by the prediction (and by the ground truth when known), as
+// `sceneflow render` draws it; removed ground points are left out.
+void render_prediction(const std::string& path, const core::FramePair& pair, const infer::FlowPrediction& p,
+                       const data::GroundRemovalOptions& ground) {
+  data::Indices keep1;
+  for (std::size_t i = 0; i < p.ground.size(); ++i) {
+    if (!p.ground[i]) keep1.push_back(static_cast<std::int64_t>(i));
+  }
+  const auto labels2 = pair.labels2.find("ground");
+  const data::Indices keep2 =
+      data::non_ground(pair.pos2, ground, labels2 == pair.labels2.end() ? nullptr : &labels2->second);
+  core::FramePair base;
+  base.pos1 = pair.pos1;
+  base.pos2 = pair.pos2;
+  const core::FramePair shown = core::select_points(base, keep1, keep2);
+  std::vector<NamedFlow> flows = {{"prediction", core::select_rows(p.flow, keep1)}};
+  if (pair.flow) flows.push_back({"ground truth", core::select_rows(*pair.flow, keep1)});
+  render_pair_views(shown, flows, path);
 }
 
 // Scored points: those the network predicted, ground excluded (ground truth of
@@ -99,13 +121,17 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
 
 void run_infer(const InferArgs& a, const GlobalOptions& global) {
   const infer::InferenceOptions options = inference_options(a, global);
+  const bool batch = a.inputs.size() == 1 && fs::is_directory(a.inputs[0]);
+  if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
+    throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
+  }
   nn::configure_allocator();
   nn::FlowNet3D model = nn::load_model(a.model);
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
 
   // A folder of pair files: batch mode, one output per pair in --out (a folder).
-  if (a.inputs.size() == 1 && fs::is_directory(a.inputs[0])) {
+  if (batch) {
     std::vector<std::string> files;
     for (const auto& entry : fs::directory_iterator(a.inputs[0])) {
       if (entry.is_regular_file() && entry.path().extension() == ".npz") files.push_back(entry.path().string());
@@ -113,6 +139,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
     std::sort(files.begin(), files.end());
     if (files.empty()) throw core::FileError(a.inputs[0], "no .npz pair files in the folder");
     if (!a.output.empty()) fs::create_directories(a.output);
+    if (!a.render.empty()) fs::create_directories(a.render);
     metrics::FlowErrorSums total;
     bool labeled = false;
     ProgressDisplay progress("infer", global);
@@ -122,6 +149,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
       if (!a.output.empty()) {
         write_prediction((fs::path(a.output) / fs::path(files[i]).stem()).string() + ".npy", pair, p);
       }
+      if (!a.render.empty()) render_prediction((fs::path(a.render) / fs::path(files[i]).stem()).string() + ".png", pair, p, options.ground);
       if (pair.flow) {
         labeled = true;
         total.add(score(pair, p));
@@ -157,6 +185,10 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.output.empty()) {
     write_prediction(a.output, pair, p);
     fmt::print("wrote {}\n", a.output);
+  }
+  if (!a.render.empty()) {
+    render_prediction(a.render, pair, p, options.ground);
+    fmt::print("wrote {}\n", a.render);
   }
   if (pair.flow) print_metrics("metrics", score(pair, p));
 }
@@ -204,6 +236,9 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
+  cmd->add_option("--render", a->render,
+                  "Also draw frame t (red), frame t+1 (green) and frame t moved by the prediction (blue), as "
+                  "`sceneflow render` does: a .png file (a folder in batch mode)");
   cmd->callback([a, &global] { run_infer(*a, global); });
 }
 

@@ -184,6 +184,37 @@ TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   EXPECT_EQ(cloud.fields.count("flow_z"), 1u);
 }
 
+TEST(Cli, InferRendersThePredictionAsPng) {
+  const std::string dir = temp_dir("infer_render");
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, dir + "/model.pt");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 6));
+  const CliRun r = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --ground labels --render " +
+                       dir + "/pair.png");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::FILE* f = std::fopen((dir + "/pair.png").c_str(), "rb");
+  ASSERT_NE(f, nullptr);
+  std::array<unsigned char, 24> head{};
+  ASSERT_EQ(std::fread(head.data(), 1, head.size(), f), head.size());
+  std::fclose(f);
+  EXPECT_EQ(head[1], 'P');
+  EXPECT_EQ(head[2], 'N');
+  EXPECT_EQ(head[3], 'G');
+  const auto be32 = [&](int at) {
+    return (std::uint32_t{head[at]} << 24) | (std::uint32_t{head[at + 1]} << 16) | (std::uint32_t{head[at + 2]} << 8) |
+           std::uint32_t{head[at + 3]};
+  };
+  // Prediction and ground truth, two views each, plus the flow-coloured view: a 2-column grid of 3 rows.
+  EXPECT_GT(be32(16), 0u);
+  EXPECT_GT(be32(20), be32(16));
+
+  const CliRun bad = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --render " + dir +
+                         "/pair.jpg");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--render"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/pair.jpg"));
+}
+
 TEST(Cli, InferRejectsACorruptModelFile) {
   const std::string dir = temp_dir("infer_bad_model");
   io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 5));
