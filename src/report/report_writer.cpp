@@ -162,22 +162,43 @@ std::vector<std::string> seeded(const std::string& key, const std::vector<std::u
 }
 
 // "ours is lower than the baseline by more than both spreads" -> a clear difference.
+// `single_seed_noise`: the noise scale used when both sides come from one seed (no spread of their own), e.g.
+// the largest seed spread of Table 1.
 std::string compare(const ReportInputs& in, const std::vector<std::string>& ours, const std::vector<std::string>& base,
-                    const std::string& ours_name, const std::string& base_name) {
+                    const std::string& ours_name, const std::string& base_name, double single_seed_noise = 0.0) {
   const Metric& epe = kMetrics[0];
   const Cell a = cell(in, ours, epe), b = cell(in, base, epe);
   if (a.n == 0 || b.n == 0) return "";
-  const double margin = a.spread + b.spread;
+  double margin = a.spread + b.spread;
+  std::string noise = fmt::format("the seed spread ({:.4f} m)", margin);
+  if (a.n < 2 && b.n < 2 && single_seed_noise > 0) {
+    margin = single_seed_noise;
+    noise = fmt::format("the noise scale ({:.4f} m: one seed each here, so the largest Table 1 seed spread stands in)",
+                        margin);
+  }
   if (a.mean < b.mean - margin) {
-    return fmt::format("{} has lower EPE than {} ({:.4f} vs {:.4f} m), more than the seed spread ({:.4f} m): the paper's effect holds here.",
-                       ours_name, base_name, a.mean, b.mean, margin);
+    return fmt::format("{} has lower EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect holds here.",
+                       ours_name, base_name, a.mean, b.mean, noise);
   }
   if (a.mean > b.mean + margin) {
-    return fmt::format("{} has higher EPE than {} ({:.4f} vs {:.4f} m, spread {:.4f} m): the paper's effect does not show here.",
-                       ours_name, base_name, a.mean, b.mean, margin);
+    return fmt::format("{} has higher EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect does not "
+                       "show here.",
+                       ours_name, base_name, a.mean, b.mean, noise);
   }
-  return fmt::format("{} and {} differ by less than the seed spread ({:.4f} vs {:.4f} m, spread {:.4f} m): no clear difference.",
-                     ours_name, base_name, a.mean, b.mean, margin);
+  return fmt::format("{} and {} ({:.4f} vs {:.4f} m) differ by less than {}: no clear difference.", ours_name,
+                     base_name, a.mean, b.mean, noise);
+}
+
+// The largest half-range over seeds of Table 1's trained rows (0 without two seeds).
+double table1_noise(const ReportInputs& in, const std::vector<std::uint64_t>& seeds) {
+  double noise = 0.0;
+  for (const char* row : {"kitti-sup", "kitti-self", "nus-self+kitti-self", "nus-self+kitti-sup"}) {
+    std::vector<std::string> keys;
+    for (auto s : seeds) keys.push_back(fmt::format("{}-s{}", row, s));
+    const Cell c = cell(in, keys, kMetrics[0]);
+    if (c.n > 1) noise = std::max(noise, c.spread);
+  }
+  return noise;
 }
 
 // How a learned row stands against the trivial baselines (a gain over the pre-trained model can come from
@@ -390,6 +411,7 @@ json write_report(const ReportInputs& in) {
        << "\n\n";
     report["tables"]["table1"] = table;
   }
+  const double noise = table1_noise(in, p.seeds);
   const auto ablation_rows = [&](std::initializer_list<std::tuple<const char*, const char*, PaperNumbers>> spec) {
     std::vector<Row> rows;
     for (const auto& [label, variant, paper] : spec) {
@@ -414,7 +436,7 @@ json write_report(const ReportInputs& in) {
                            table)
          << "\n"
          << compare(in, seeded("ablation-full", p.ablation_seeds), seeded("ablation-no-flip-no-anchor", p.ablation_seeds),
-                    "The full method", "the un-anchored cycle without flip")
+                    "The full method", "the un-anchored cycle without flip", noise)
          << "\n\n";
     } else if (t == "leave_one_out") {
       md << "## Supplementary: leave-one-out ablation (self-supervised, nuScenes-like + KITTI-like)\n\n"
@@ -427,7 +449,7 @@ json write_report(const ReportInputs& in) {
                            table)
          << "\n"
          << compare(in, seeded("ablation-full", p.ablation_seeds), seeded("ablation-no-anchor", p.ablation_seeds),
-                    "The full method", "the method without anchoring")
+                    "The full method", "the method without anchoring", noise)
          << "\n\n";
     } else if (t == "lambda") {
       md << "## Table 3: the anchoring weight λ (self-supervised, nuScenes-like + KITTI-like)\n\n"
@@ -440,7 +462,7 @@ json write_report(const ReportInputs& in) {
                            table)
          << "\n"
          << compare(in, seeded("ablation-full", p.ablation_seeds), seeded("ablation-no-anchor", p.ablation_seeds),
-                    "λ = 0.5", "λ = 1")
+                    "λ = 0.5", "λ = 1", noise)
          << "\n\n";
     } else {
       continue;
