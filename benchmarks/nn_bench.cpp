@@ -6,7 +6,6 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
-#include <dlfcn.h>
 #include <torch/optim/adam.h>
 
 #include <fstream>
@@ -26,8 +25,7 @@ constexpr std::int64_t kPoints = 2048;
 void configure_runtime() {
   static const bool done = [] {
     nn::configure_allocator();
-    if (auto* set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
-    at::set_num_threads(2);
+    nn::configure_threads(2);
     return true;
   }();
   (void)done;

@@ -1,7 +1,8 @@
 #include "cli_support.hpp"
 
+#include "sceneflow/nn/allocator.hpp"
+
 #include <ATen/Parallel.h>
-#include <dlfcn.h>
 #include <fmt/core.h>
 #include <unistd.h>
 
@@ -10,18 +11,7 @@
 
 namespace sceneflow::cli {
 
-void configure_threads(const GlobalOptions& options) {
-  int threads = options.threads;
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(threads);
-  // OpenBLAS runs its own thread pool beside LibTorch's OpenMP threads; both
-  // busy on two cores makes small GEMMs several times slower. LibTorch
-  // already parallelises over the batch, so BLAS runs single-threaded.
-  using SetThreads = void (*)(int);
-  if (auto set_blas = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
-    set_blas(1);
-  }
-}
+void configure_threads(const GlobalOptions& options) { nn::configure_threads(options.threads); }
 
 std::string checked_device(const GlobalOptions& options) {
   const std::string& d = options.device;

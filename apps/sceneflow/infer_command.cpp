@@ -72,24 +72,12 @@ void write_prediction(const std::string& path, const core::FramePair& pair, cons
   io::write_cloud(path, cloud);
 }
 
-// The pair with frame t, frame t+1 and frame t moved by the prediction (and by the ground truth when known), as
-// `sceneflow render` draws it; removed ground points are left out.
+// The prediction (and the ground truth when known) drawn as `sceneflow render` draws it.
 void render_prediction(const std::string& path, const core::FramePair& pair, const infer::FlowPrediction& p,
-                       const data::GroundRemovalOptions& ground) {
-  data::Indices keep1;
-  for (std::size_t i = 0; i < p.ground.size(); ++i) {
-    if (!p.ground[i]) keep1.push_back(static_cast<std::int64_t>(i));
-  }
-  const auto labels2 = pair.labels2.find("ground");
-  const data::Indices keep2 =
-      data::non_ground(pair.pos2, ground, labels2 == pair.labels2.end() ? nullptr : &labels2->second);
-  core::FramePair base;
-  base.pos1 = pair.pos1;
-  base.pos2 = pair.pos2;
-  const core::FramePair shown = core::select_points(base, keep1, keep2);
-  std::vector<NamedFlow> flows = {{"prediction", core::select_rows(p.flow, keep1)}};
-  if (pair.flow) flows.push_back({"ground truth", core::select_rows(*pair.flow, keep1)});
-  render_pair_views(shown, flows, path);
+                       const infer::InferenceOptions& options) {
+  std::vector<NamedFlow> flows = {{"prediction", p.flow}};
+  if (pair.flow) flows.push_back({"ground truth", *pair.flow});
+  render_pair_views_without_ground(pair, std::move(flows), options.ground, path);
 }
 
 // Scored points: those the network predicted, ground excluded (ground truth of
@@ -149,7 +137,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
       if (!a.output.empty()) {
         write_prediction((fs::path(a.output) / fs::path(files[i]).stem()).string() + ".npy", pair, p);
       }
-      if (!a.render.empty()) render_prediction((fs::path(a.render) / fs::path(files[i]).stem()).string() + ".png", pair, p, options.ground);
+      if (!a.render.empty()) render_prediction((fs::path(a.render) / fs::path(files[i]).stem()).string() + ".png", pair, p, options);
       if (pair.flow) {
         labeled = true;
         total.add(score(pair, p));
@@ -187,7 +175,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
     fmt::print("wrote {}\n", a.output);
   }
   if (!a.render.empty()) {
-    render_prediction(a.render, pair, p, options.ground);
+    render_prediction(a.render, pair, p, options);
     fmt::print("wrote {}\n", a.render);
   }
   if (pair.flow) print_metrics("metrics", score(pair, p));

@@ -4,6 +4,7 @@
 
 #include <fmt/core.h>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,21 @@ void render_pair_views(const core::FramePair& pair, const std::vector<NamedFlow>
   viz::write_render_png(panels, path, 2);
 }
 
+void render_pair_views_without_ground(const core::FramePair& pair, std::vector<NamedFlow> flows,
+                                      const data::GroundRemovalOptions& ground, const std::string& path) {
+  const auto labels = [](const std::map<std::string, std::vector<std::int32_t>>& all) {
+    const auto it = all.find("ground");
+    return it == all.end() ? nullptr : &it->second;
+  };
+  const data::Indices keep1 = data::non_ground(pair.pos1, ground, labels(pair.labels));
+  const data::Indices keep2 = data::non_ground(pair.pos2, ground, labels(pair.labels2));
+  core::FramePair frames;
+  frames.pos1 = pair.pos1;
+  frames.pos2 = pair.pos2;
+  for (auto& named : flows) named.flow = core::select_rows(named.flow, keep1);
+  render_pair_views(core::select_points(frames, keep1, keep2), flows, path);
+}
+
 void add_render_command(CLI::App& app, const GlobalOptions& global) {
   auto* cmd = app.add_subcommand("render", "Draw a pair: frame t, frame t+1 and frame t moved by a flow, as PNG");
   auto a = std::make_shared<RenderArgs>();
@@ -101,12 +117,7 @@ void add_render_command(CLI::App& app, const GlobalOptions& global) {
     }
     if (pair.flow) flows.push_back({"ground truth", *pair.flow});
     if (flows.empty()) throw CLI::ValidationError("--model", "nothing to draw: give --model or --flow, or a labeled pair");
-    // Ground points are left out of the picture (they hide the objects from above).
-    const data::Indices keep1 = data::non_ground(pair.pos1, ground, pair.labels.count("ground") ? &pair.labels.at("ground") : nullptr);
-    const data::Indices keep2 = data::non_ground(pair.pos2, ground, pair.labels2.count("ground") ? &pair.labels2.at("ground") : nullptr);
-    core::FramePair shown = core::select_points(pair, keep1, keep2);
-    for (auto& named : flows) named.flow = core::select_rows(named.flow, keep1);
-    render_pair_views(shown, flows, a->output);
+    render_pair_views_without_ground(pair, std::move(flows), ground, a->output);
     fmt::print("wrote {}\n", a->output);
   });
 }

@@ -1,6 +1,11 @@
 #include "sceneflow/nn/allocator.hpp"
 
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+
+#include <algorithm>
 #include <climits>
+#include <thread>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -18,6 +23,13 @@ bool configure_allocator() {
 #else
   return false;
 #endif
+}
+
+void configure_threads(int threads) {
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(threads);
+  using SetThreads = void (*)(int);
+  if (auto set_blas = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set_blas(1);
 }
 
 }  // namespace sceneflow::nn

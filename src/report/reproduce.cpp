@@ -329,11 +329,7 @@ json Pipeline::run() {
     }
     pretrained_ = train("pretrain-flying", c, "", p_.data_seed);
   } else {
-    if (o_.pretrained.empty() || !fs::exists(o_.pretrained)) {
-      throw core::FileError(o_.pretrained.empty() ? "--pretrained" : o_.pretrained,
-                            "pre-trained model not found (use --from-scratch to re-create it)");
-    }
-    pretrained_ = o_.pretrained;
+    pretrained_ = o_.pretrained;  // checked at the start
   }
 
   ReportInputs inputs;

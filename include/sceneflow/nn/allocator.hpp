@@ -10,4 +10,9 @@ namespace sceneflow::nn {
 /// A no-op where glibc's mallopt is unavailable. Returns true when the settings were applied.
 bool configure_allocator();
 
+/// Runs LibTorch's intra-op work on `threads` threads (<= 0: one per hardware thread) and pins OpenBLAS, when it
+/// is the BLAS, to one thread: its own pool busy beside LibTorch's OpenMP threads makes small GEMMs several times
+/// slower on few cores, and LibTorch already parallelises over the batch.
+void configure_threads(int threads);
+
 }  // namespace sceneflow::nn
