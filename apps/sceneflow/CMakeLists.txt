@@ -10,6 +10,7 @@ add_executable(sceneflow
   simulate_command.cpp
   train_command.cpp
   eval_command.cpp
+  curves_command.cpp
 )
 sceneflow_target_defaults(sceneflow)
 target_link_libraries(sceneflow PRIVATE sceneflow::core CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

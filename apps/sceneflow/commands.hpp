@@ -16,5 +16,6 @@ void add_reproduce_command(CLI::App& app, const GlobalOptions& global);
 void add_simulate_command(CLI::App& app, const GlobalOptions& global);
 void add_train_command(CLI::App& app, const GlobalOptions& global);
 void add_eval_command(CLI::App& app, const GlobalOptions& global);
+void add_curves_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace sceneflow::cli

@@ -26,6 +26,10 @@ struct EvalArgs {
   std::string dataset;
   std::vector<std::string> models;
   std::vector<std::string> baselines;
+  std::vector<std::string> ego_motions;
+  double max_range = 0.0;
+  double fov = 360.0;
+  std::string mean_flow_from;
   std::string protocol = "chunks";
   std::int64_t num_points = 2048;
   std::string sampling = "fps";
@@ -76,9 +80,20 @@ void print_row(const std::string& method, const std::string& subset, const eval:
              percent(s.scene_outliers));
 }
 
+// The training split the mean-flow baseline averages: --mean-flow-from, else the dataset's sibling "train".
+std::string mean_flow_source(const EvalArgs& a) {
+  if (!a.mean_flow_from.empty()) return a.mean_flow_from;
+  const fs::path sibling = fs::path(a.dataset).lexically_normal().parent_path() / "train";
+  std::error_code ec;
+  if (fs::path(a.dataset).lexically_normal().filename() != "train" && fs::is_directory(sibling, ec)) {
+    return sibling.string();
+  }
+  throw CLI::ValidationError("--baseline", "mean-flow needs the training split: give --mean-flow-from DIR");
+}
+
 void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   if (a.models.empty() && a.baselines.empty()) {
-    throw CLI::ValidationError("--model", "give a model (--model) and/or a baseline (--baseline zero|icp)");
+    throw CLI::ValidationError("--model", "give a model (--model) and/or a baseline (--baseline zero|icp|...)");
   }
   std::vector<std::string> files = eval::list_pair_files(a.dataset);
   if (a.limit > 0 && static_cast<std::int64_t>(files.size()) > a.limit) files.resize(static_cast<std::size_t>(a.limit));
@@ -90,6 +105,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.batch_size = a.batch_size;
   inference.seed = a.seed;
   inference.ground = ground;
+  inference.max_range_m = a.max_range;
+  inference.fov_deg = a.fov;
   inference.device = checked_device(global);
   nn::configure_allocator();
 
@@ -100,13 +117,30 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       throw CLI::ValidationError("--num-points", fmt::format("{} is below the model's sa1.npoint ({}) for {}",
                                                              a.num_points, model->options().sa1().npoint(), path));
     }
-    methods.push_back({path, "model", eval::model_predictor(model, inference)});
+    const std::vector<std::string> egos = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
+    for (const std::string& ego : egos) {
+      infer::InferenceOptions options = inference;
+      options.ego.source = registration::parse_ego_motion(ego, "--ego-motion");
+      const std::string name = ego == "none" ? path : path + " [ego " + ego + "]";
+      methods.push_back({name, "model", eval::model_predictor(model, options)});
+    }
   }
   for (const std::string& b : a.baselines) {
     if (b == "zero") {
       methods.push_back({"zero flow", "zero", eval::zero_flow_predictor(ground)});
-    } else {
+    } else if (b == "icp") {
       methods.push_back({"ICP rigid", "icp", eval::icp_predictor(ground)});
+    } else if (b == "mean-flow") {
+      const std::string from = mean_flow_source(a);
+      const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
+      methods.push_back({fmt::format("mean flow of {}", short_name(from)), "mean-flow",
+                         eval::constant_flow_predictor(ground, mean)});
+    } else if (b == "oracle-translation") {
+      methods.push_back({"oracle translation (labels)", "oracle-translation",
+                         eval::oracle_translation_predictor(ground)});
+    } else {
+      methods.push_back({"oracle rigid (labels)", "oracle-rigid",
+                         eval::oracle_rigid_predictor(ground, a.moving_threshold)});
     }
   }
   eval::EvalOptions options;
@@ -120,6 +154,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                         {"ground", data::to_string(ground.method)},
                         {"moving_threshold", a.moving_threshold},
                         {"methods", nlohmann::json::array()}};
+  out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
   std::vector<eval::EvalResult> results;
   for (const Method& m : methods) {
     ProgressDisplay progress("eval " + short_name(m.name), global);
@@ -169,12 +204,23 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "Folder of labeled .npz pair files (or a nuscenes-like split with ground_truth/ folders)")
       ->required();
   cmd->add_option("--model,-m", a->models, "Model file to evaluate (repeatable)")->check(CLI::ExistingFile);
-  cmd->add_option("--baseline", a->baselines, "Trivial baseline to include: zero (zero flow) or icp (rigid ICP)")
-      ->check(CLI::IsMember({"zero", "icp"}));
+  cmd->add_option("--baseline", a->baselines,
+                  "Baseline to include (repeatable): zero (zero flow), icp (rigid ICP), mean-flow (the training "
+                  "split's mean flow as a constant), oracle-translation (each scene's own mean flow; uses labels), "
+                  "oracle-rigid (the rigid motion fitted to the static points' flow; uses labels)")
+      ->check(CLI::IsMember({"zero", "icp", "mean-flow", "oracle-translation", "oracle-rigid"}));
+  cmd->add_option("--mean-flow-from", a->mean_flow_from,
+                  "Labeled training split whose mean flow --baseline mean-flow uses (default: the dataset's "
+                  "sibling folder train/)");
+  cmd->add_option("--ego-motion", a->ego_motions,
+                  "Ego-motion compensation before each model (repeatable, each scored): none (the paper's setting), "
+                  "icp (ICP of the non-ground points), poses (the poses stored in the pair files)")
+      ->check(CLI::IsMember({"none", "icp", "poses"}));
   cmd->add_option("--protocol", a->protocol,
                   "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
-                  "subsample, predict, interpolate) or chunks-all (windows covering every point)")
-      ->check(CLI::IsMember({"chunks", "interpolate", "chunks-all"}))
+                  "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "
+                  "patches, for models trained with sampling: patch)")
+      ->check(CLI::IsMember({"chunks", "interpolate", "chunks-all", "patches"}))
       ->capture_default_str();
   cmd->add_option("--num-points", a->num_points, "Points per frame the network sees (match the training N)")
       ->check(CLI::PositiveNumber)
@@ -194,6 +240,14 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--moving-threshold", a->moving_threshold,
                   "Moving/static split without \"moving\" labels: flow this far (m) from the fitted ego motion")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-range", a->max_range,
+                  "Feed models only points within this horizontal range (m; 0: all); the others get the ego flow "
+                  "(with --ego-motion) or the ground's rule")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--fov", a->fov, "Feed models only points within this forward field of view (deg; 360: all)")
+      ->check(CLI::Range(1.0, 360.0))
       ->capture_default_str();
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
   cmd->add_flag("--per-scene", a->per_scene, "Also print one line per scene");

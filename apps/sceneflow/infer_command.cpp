@@ -39,6 +39,9 @@ struct InferArgs {
   std::string ground = "none";
   float height_threshold = -1.4f;
   std::string ground_flow = "rigid";
+  std::string ego_motion = "none";
+  double max_range = 0.0;
+  double fov = 360.0;
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
@@ -103,6 +106,9 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.ground.method = data::parse_ground_removal(a.ground, "--ground");
   o.ground.height_threshold = a.height_threshold;
   o.ground_flow = infer::parse_ground_flow(a.ground_flow, "--ground-flow");
+  o.ego.source = registration::parse_ego_motion(a.ego_motion, "--ego-motion");
+  o.max_range_m = a.max_range;
+  o.fov_deg = a.fov;
   o.device = checked_device(global);
   return o;
 }
@@ -201,8 +207,9 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--protocol", a->protocol,
                   "interpolate (subsample, predict, interpolate to all points), chunks (the authors' "
-                  "consecutive windows, tail dropped) or chunks-all (windows covering every point)")
-      ->check(CLI::IsMember({"interpolate", "chunks", "chunks-all"}))
+                  "consecutive windows, tail dropped), chunks-all (windows covering every point) or patches (local "
+                  "N-point patches around farthest-point seeds, for models trained with sampling: patch)")
+      ->check(CLI::IsMember({"interpolate", "chunks", "chunks-all", "patches"}))
       ->capture_default_str();
   cmd->add_option("--num-points", a->num_points, "Points per frame the network sees")
       ->check(CLI::PositiveNumber)
@@ -221,6 +228,19 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--ground-flow", a->ground_flow,
                   "Flow given to removed ground points: rigid (motion fitted to the rest) or zero")
       ->check(CLI::IsMember({"rigid", "zero"}))
+      ->capture_default_str();
+  cmd->add_option("--ego-motion", a->ego_motion,
+                  "Ego-motion compensation before the network: none (the paper's setting), icp (ICP of the "
+                  "non-ground points) or poses (the poses stored in the pair file); the output is the full flow")
+      ->check(CLI::IsMember({"none", "icp", "poses"}))
+      ->capture_default_str();
+  cmd->add_option("--max-range", a->max_range,
+                  "Feed the network only points within this horizontal range (m; 0: all), as its training data "
+                  "was cropped; the others get the ego flow (with --ego-motion) or the ground's rule")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--fov", a->fov, "Feed the network only points within this forward field of view (deg; 360: all)")
+      ->check(CLI::Range(1.0, 360.0))
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");

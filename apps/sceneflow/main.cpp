@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   cli::add_simulate_command(app, global);
   cli::add_train_command(app, global);
   cli::add_eval_command(app, global);
+  cli::add_curves_command(app, global);
 
   try {
     app.parse(argc, argv);

@@ -56,8 +56,13 @@ sim::DatasetSpec build_spec(const SimulateOptions& o, CLI::App* cmd) {
     spec.train = o.sequences;
   }
   if (o.test >= 0) {
-    if (spec.eval_split() != "test") throw CLI::ValidationError("--test", o.preset + " has a val split; use --val");
-    spec.eval = o.test;
+    if (nuscenes) {
+      spec.test = o.test;  // held-out labeled sequences beside val
+    } else if (spec.eval_split() != "test") {
+      throw CLI::ValidationError("--test", o.preset + " has a val split; use --val");
+    } else {
+      spec.eval = o.test;
+    }
   }
   if (o.val >= 0) {
     if (spec.eval_split() != "val") throw CLI::ValidationError("--val", o.preset + " has a test split; use --test");

@@ -1,6 +1,7 @@
 add_library(sceneflow_core
   error.cpp
   json_config.cpp
+  machine.cpp
   point_cloud.cpp
   version.cpp
 )

@@ -175,6 +175,25 @@ Indices farthest_point_subsample(const Points& points, std::int64_t n, std::int6
   return order;
 }
 
+Indices nearest_indices(const Points& points, const Eigen::Vector3f& centre, std::int64_t n) {
+  const std::int64_t size = points.rows();
+  if (n <= 0) return {};
+  if (size == 0) throw core::Error("nearest_indices: the cloud is empty");
+  Indices out(static_cast<std::size_t>(n));
+  if (n >= size) {
+    for (std::int64_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = i % size;
+    return out;
+  }
+  std::vector<std::pair<float, std::int64_t>> d(static_cast<std::size_t>(size));
+  for (std::int64_t i = 0; i < size; ++i) {
+    d[static_cast<std::size_t>(i)] = {(points.row(i).transpose() - centre).squaredNorm(), i};
+  }
+  std::nth_element(d.begin(), d.begin() + n, d.end());
+  for (std::int64_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = d[static_cast<std::size_t>(i)].second;
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 Eigen::Vector3f centroid(const Points& points) {
   if (points.rows() == 0) return Eigen::Vector3f::Zero();
   return (points.cast<double>().colwise().sum() / static_cast<double>(points.rows())).transpose().cast<float>();

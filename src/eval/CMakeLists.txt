@@ -1,11 +1,10 @@
 # Evaluation over labeled datasets: metrics per point and per scene, moving/static split, baselines.
 add_library(sceneflow_eval
-  icp.cpp
   moving_points.cpp
   evaluate.cpp
 )
 add_library(sceneflow::eval ALIAS sceneflow_eval)
 sceneflow_target_defaults(sceneflow_eval)
 target_link_libraries(sceneflow_eval
-  PUBLIC sceneflow::infer sceneflow::metrics sceneflow::nn sceneflow::data sceneflow::core nlohmann_json::nlohmann_json
-  PRIVATE sceneflow::io nanoflann::nanoflann)
+  PUBLIC sceneflow::registration sceneflow::infer sceneflow::metrics sceneflow::nn sceneflow::data sceneflow::core nlohmann_json::nlohmann_json
+  PRIVATE sceneflow::io)

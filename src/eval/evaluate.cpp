@@ -6,6 +6,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::eval {
 
@@ -68,14 +69,73 @@ Predictor zero_flow_predictor(data::GroundRemovalOptions ground) {
   };
 }
 
-Predictor icp_predictor(data::GroundRemovalOptions ground, IcpOptions icp) {
+Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp) {
   return [ground, icp](const core::FramePair& pair) {
     const data::Indices keep1 = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
     const data::Indices keep2 = data::non_ground(pair.pos2, ground, find_ground(pair.labels2));
     infer::FlowPrediction p = full_resolution(pair, keep1);
-    const infer::RigidMotion motion =
-        icp_rigid_motion(core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), icp);
-    p.flow = motion.apply(pair.pos1) - pair.pos1;
+    const registration::RigidMotion motion = registration::icp_rigid_motion(
+        core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), icp);
+    p.flow = registration::ego_flow(pair.pos1, motion);
+    return p;
+  };
+}
+
+Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow) {
+  return [ground, flow](const core::FramePair& pair) {
+    infer::FlowPrediction p = full_resolution(pair, data::non_ground(pair.pos1, ground, find_ground(pair.labels)));
+    p.flow.rowwise() = flow.transpose();
+    return p;
+  };
+}
+
+Eigen::Vector3f mean_flow(const std::vector<std::string>& files, const data::GroundRemovalOptions& ground) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  std::int64_t count = 0;
+  for (const std::string& file : files) {
+    const core::FramePair pair = io::read_pair(file);
+    if (!pair.flow) throw core::FileError(file, "has no ground-truth flow, which the mean-flow baseline needs");
+    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    for (std::int64_t i : keep) sum += pair.flow->row(i).transpose().cast<double>();
+    count += static_cast<std::int64_t>(keep.size());
+  }
+  if (count == 0) throw core::FileError(files.empty() ? "" : files.front(), "no non-ground point to average the flow of");
+  return (sum / static_cast<double>(count)).cast<float>();
+}
+
+namespace {
+
+const core::Points& require_flow(const core::FramePair& pair, const char* baseline) {
+  if (!pair.flow) throw core::Error(std::string("the ") + baseline + " baseline needs ground-truth flow");
+  return *pair.flow;
+}
+
+}  // namespace
+
+Predictor oracle_translation_predictor(data::GroundRemovalOptions ground) {
+  return [ground](const core::FramePair& pair) {
+    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    infer::FlowPrediction p = full_resolution(pair, keep);
+    const core::Points& flow = require_flow(pair, "oracle-translation");
+    if (!keep.empty()) p.flow.rowwise() = core::select_rows(flow, keep).colwise().mean();
+    return p;
+  };
+}
+
+Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving_threshold) {
+  return [ground, moving_threshold](const core::FramePair& pair) {
+    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    infer::FlowPrediction p = full_resolution(pair, keep);
+    const core::Points& flow = require_flow(pair, "oracle-rigid");
+    const MovingMask mask = moving_points(pair, moving_threshold, nullptr);
+    data::Indices statics;
+    for (std::int64_t i : keep) {
+      if (mask.moving.empty() || mask.moving[static_cast<std::size_t>(i)] == 0) statics.push_back(i);
+    }
+    const core::Points from = core::select_rows(pair.pos1, statics);
+    const registration::RigidMotion motion =
+        registration::fit_rigid_motion(from, from + core::select_rows(flow, statics));
+    p.flow = registration::ego_flow(pair.pos1, motion);
     return p;
   };
 }

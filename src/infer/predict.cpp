@@ -4,9 +4,9 @@
 #include <c10/core/Device.h>
 #include <torch/csrc/autograd/grad_mode.h>
 
-#include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "sceneflow/core/error.hpp"
@@ -18,7 +18,9 @@ Protocol parse_protocol(const std::string& text, const std::string& key) {
   if (text == "interpolate") return Protocol::kInterpolate;
   if (text == "chunks") return Protocol::kChunks;
   if (text == "chunks-all") return Protocol::kChunksAll;
-  throw core::ConfigError(key, "unknown protocol '" + text + "' (expected interpolate, chunks or chunks-all)");
+  if (text == "patches") return Protocol::kPatches;
+  throw core::ConfigError(key,
+                          "unknown protocol '" + text + "' (expected interpolate, chunks, chunks-all or patches)");
 }
 
 std::string to_string(Protocol protocol) {
@@ -26,6 +28,7 @@ std::string to_string(Protocol protocol) {
     case Protocol::kInterpolate: return "interpolate";
     case Protocol::kChunks: return "chunks";
     case Protocol::kChunksAll: return "chunks-all";
+    case Protocol::kPatches: return "patches";
   }
   return "interpolate";
 }
@@ -40,34 +43,6 @@ GroundFlow parse_ground_flow(const std::string& text, const std::string& key) {
   if (text == "rigid") return GroundFlow::kRigid;
   if (text == "zero") return GroundFlow::kZero;
   throw core::ConfigError(key, "unknown ground flow '" + text + "' (expected rigid or zero)");
-}
-
-core::Points RigidMotion::apply(const core::Points& points) const {
-  return ((points * rotation.transpose()).rowwise() + translation.transpose()).eval();
-}
-
-RigidMotion fit_rigid_motion(const core::Points& from, const core::Points& to) {
-  if (from.rows() != to.rows()) throw core::Error("rigid fit: point counts differ");
-  RigidMotion motion;
-  if (from.rows() == 0) return motion;
-  const Eigen::Vector3d mean_from = from.cast<double>().colwise().mean().transpose();
-  const Eigen::Vector3d mean_to = to.cast<double>().colwise().mean().transpose();
-  if (from.rows() < 3) {
-    motion.translation = (mean_to - mean_from).cast<float>();
-    return motion;
-  }
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (Eigen::Index i = 0; i < from.rows(); ++i) {
-    cov += (from.row(i).transpose().cast<double>() - mean_from) *
-           (to.row(i).transpose().cast<double>() - mean_to).transpose();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;  // no reflections
-  const Eigen::Matrix3d r = svd.matrixV() * d * svd.matrixU().transpose();
-  motion.rotation = r.cast<float>();
-  motion.translation = (mean_to - r * mean_from).cast<float>();
-  return motion;
 }
 
 namespace {
@@ -117,6 +92,80 @@ at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Ten
   return model->forward(pos1.to(device), pos2.to(device)).to(at::kCPU).contiguous();
 }
 
+// Indices of the points within options.max_range_m (horizontal; 0: any) and options.fov_deg of +x.
+Indices in_domain(const core::Points& points, const InferenceOptions& options) {
+  Indices out;
+  const double half = options.fov_deg / 2.0 * 3.14159265358979323846 / 180.0;
+  const double range2 = options.max_range_m * options.max_range_m;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const double x = points(i, 0), y = points(i, 1);
+    if (options.max_range_m > 0 && x * x + y * y > range2) continue;
+    if (options.fov_deg < 360.0 && std::abs(std::atan2(y, x)) > half) continue;
+    out.push_back(i);
+  }
+  return out;
+}
+
+// The patch protocol (Protocol::kPatches).
+void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
+                     const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
+  const std::int64_t n = options.num_points;
+  const c10::Device device(options.device);
+  const std::int64_t n1 = pos1.rows();
+  const std::int64_t seeds = std::min(n1, std::max<std::int64_t>(1, (2 * n1 + n - 1) / n));
+  std::mt19937_64 unused(0);  // farthest-point sampling draws nothing
+  const Indices seed_index = sample(pos1, seeds, Sampling::kFarthestPoint, unused);
+  std::vector<float> best(static_cast<std::size_t>(n1), std::numeric_limits<float>::infinity());
+  const auto batch = std::max<std::int64_t>(1, options.batch_size);
+  for (std::int64_t first = 0; first < seeds; first += batch) {
+    const std::int64_t last = std::min(seeds, first + batch);
+    const auto b = last - first;
+    std::vector<Indices> patches1;
+    at::Tensor in1 = at::empty({b, n, 3}, at::kFloat), in2 = at::empty({b, n, 3}, at::kFloat);
+    for (std::int64_t k = first; k < last; ++k) {
+      const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
+      Indices idx1 = data::nearest_indices(pos1, centre, n);
+      const Indices idx2 = data::nearest_indices(pos2, centre, n);
+      core::Points p1 = core::select_rows(pos1, idx1), p2 = core::select_rows(pos2, idx2);
+      const Eigen::Vector3f offset = -data::centroid(p1);
+      data::translate(p1, offset);
+      data::translate(p2, offset);
+      std::copy_n(p1.data(), n * 3, in1.data_ptr<float>() + (k - first) * n * 3);
+      std::copy_n(p2.data(), n * 3, in2.data_ptr<float>() + (k - first) * n * 3);
+      patches1.push_back(std::move(idx1));
+    }
+    const at::Tensor out = run_model(model, in1, in2, device);
+    const float* src = out.data_ptr<float>();
+    for (std::int64_t k = first; k < last; ++k) {
+      const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
+      const Indices& idx1 = patches1[static_cast<std::size_t>(k - first)];
+      for (std::int64_t i = 0; i < n; ++i) {
+        const auto p = static_cast<std::size_t>(idx1[static_cast<std::size_t>(i)]);
+        const float d = (pos1.row(static_cast<Eigen::Index>(p)).transpose() - centre).squaredNorm();
+        const float* f = src + ((k - first) * n + i) * 3;
+        if (d < best[p]) {
+          best[p] = d;
+          flow.row(static_cast<Eigen::Index>(p)) << f[0], f[1], f[2];
+          predicted[p] = 1;
+        }
+      }
+    }
+  }
+  Indices done, missing;
+  for (std::int64_t i = 0; i < n1; ++i) (predicted[static_cast<std::size_t>(i)] ? done : missing).push_back(i);
+  if (missing.empty() || done.empty()) return;
+  const core::Points known = core::select_rows(pos1, done);
+  const at::Tensor filled = ops::three_interpolate(to_tensor(core::select_rows(pos1, missing)).unsqueeze(0),
+                                                   to_tensor(known).unsqueeze(0),
+                                                   to_tensor(core::select_rows(flow, done)).unsqueeze(0))
+                                .contiguous();
+  const float* f = filled.data_ptr<float>();
+  for (std::size_t i = 0; i < missing.size(); ++i, f += 3) {
+    flow.row(missing[i]) << f[0], f[1], f[2];
+    predicted[static_cast<std::size_t>(missing[i])] = 1;
+  }
+}
+
 // Flow of the frame-1 points of (pos1, pos2), both already centred and free of ground.
 void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
                      const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
@@ -135,6 +184,11 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
     const at::Tensor full = ops::three_interpolate(to_tensor(pos1).unsqueeze(0), sampled1, sampled_flow);
     std::copy_n(full.data_ptr<float>(), n1 * 3, flow.data());
     std::fill(predicted.begin(), predicted.end(), 1);
+    return;
+  }
+
+  if (options.protocol == Protocol::kPatches) {
+    predict_patches(model, pos1, pos2, options, flow, predicted);
     return;
   }
 
@@ -187,8 +241,24 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   const data::Indices keep1 = data::non_ground(pair.pos1, options.ground, find(pair.labels));
   const data::Indices keep2 = data::non_ground(pair.pos2, options.ground, find(pair.labels2));
   if (keep1.empty() || keep2.empty()) throw core::Error("inference: no points left after ground removal");
-  core::Points pos1 = core::select_rows(pair.pos1, keep1);
-  core::Points pos2 = core::select_rows(pair.pos2, keep2);
+  const core::Points all1 = core::select_rows(pair.pos1, keep1);
+  core::Points all2 = core::select_rows(pair.pos2, keep2);
+  const bool compensated = options.ego.source != registration::EgoMotion::kNone;
+  registration::RigidMotion ego;
+  if (compensated) {
+    // Registered on every non-ground point, whatever range the network covers.
+    ego = registration::estimate_ego_motion(pair, all1, all2, options.ego);
+    all2 = ego.inverse().apply(all2);
+  }
+  // The network's domain: points within max_range_m and fov_deg (frame 2 in frame-1 coordinates when
+  // compensated); the other non-ground points get the flow the ground gets.
+  const Indices domain1 = in_domain(all1, options), domain2 = in_domain(all2, options);
+  if (domain1.empty() || domain2.empty()) {
+    throw core::Error("inference: no point of a frame lies within the network's range and field of view");
+  }
+  core::Points pos1 = core::select_rows(all1, domain1);
+  core::Points pos2 = core::select_rows(all2, domain2);
+  const core::Points uncentred1 = pos1;
   const Eigen::Vector3f offset = -data::centroid(pos1);
   data::translate(pos1, offset);
   data::translate(pos2, offset);
@@ -196,37 +266,49 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   core::Points flow;
   std::vector<std::uint8_t> predicted;
   predict_centred(model, pos1, pos2, options, flow, predicted);
+  if (compensated) flow = registration::compose_flow(uncentred1, ego, flow);
 
   FlowPrediction result;
+  if (compensated) result.ego_motion = ego;
   const std::int64_t n1 = pair.pos1.rows();
   result.flow = core::Points::Zero(n1, 3);
   result.predicted.assign(static_cast<std::size_t>(n1), 0);
   result.ground.assign(static_cast<std::size_t>(n1), 1);
+  for (std::int64_t k : keep1) result.ground[static_cast<std::size_t>(k)] = 0;
   Indices kept_predicted;
-  for (std::size_t i = 0; i < keep1.size(); ++i) {
-    const auto p = static_cast<std::size_t>(keep1[i]);
-    result.ground[p] = 0;
+  for (std::size_t i = 0; i < domain1.size(); ++i) {
+    const auto p = static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])]);
     result.predicted[p] = predicted[i];
     result.flow.row(static_cast<Eigen::Index>(p)) = flow.row(static_cast<Eigen::Index>(i));
-    if (predicted[i]) kept_predicted.push_back(keep1[i]);
+    if (predicted[i]) kept_predicted.push_back(static_cast<std::int64_t>(p));
   }
-  if (keep1.size() == static_cast<std::size_t>(n1)) return result;
+  if (domain1.size() == static_cast<std::size_t>(n1)) return result;
 
-  Indices ground;
-  for (std::int64_t i = 0; i < n1; ++i) {
-    if (result.ground[static_cast<std::size_t>(i)]) ground.push_back(i);
+  // Ground points, and non-ground points outside the network's domain.
+  Indices rest;
+  {
+    std::vector<std::uint8_t> in_network(static_cast<std::size_t>(n1), 0);
+    for (std::int64_t d : domain1) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(d)])] = 1;
+    for (std::int64_t i = 0; i < n1; ++i) {
+      if (!in_network[static_cast<std::size_t>(i)]) rest.push_back(i);
+    }
   }
-  if (options.ground_flow == GroundFlow::kRigid) {
+  if (compensated) {
+    // Static structure moves with the ego motion alone.
+    const core::Points g = core::select_rows(pair.pos1, rest);
+    const core::Points moved = registration::ego_flow(g, ego);
+    for (std::size_t i = 0; i < rest.size(); ++i) result.flow.row(rest[i]) = moved.row(static_cast<Eigen::Index>(i));
+  } else if (options.ground_flow == GroundFlow::kRigid) {
     const core::Points from = core::select_rows(pair.pos1, kept_predicted);
     const core::Points to = from + core::select_rows(result.flow, kept_predicted);
     const RigidMotion motion = fit_rigid_motion(from, to);
-    const core::Points g = core::select_rows(pair.pos1, ground);
+    const core::Points g = core::select_rows(pair.pos1, rest);
     const core::Points moved = motion.apply(g);
-    for (std::size_t i = 0; i < ground.size(); ++i) {
-      result.flow.row(ground[i]) = moved.row(static_cast<Eigen::Index>(i)) - g.row(static_cast<Eigen::Index>(i));
+    for (std::size_t i = 0; i < rest.size(); ++i) {
+      result.flow.row(rest[i]) = moved.row(static_cast<Eigen::Index>(i)) - g.row(static_cast<Eigen::Index>(i));
     }
   }
-  for (std::int64_t g : ground) result.predicted[static_cast<std::size_t>(g)] = 1;
+  for (std::int64_t g : rest) result.predicted[static_cast<std::size_t>(g)] = 1;
   return result;
 }
 

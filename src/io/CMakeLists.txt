@@ -12,6 +12,7 @@ set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/pair_layout.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pcd.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ply.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/poses.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/raw_sweeps.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scalar_column.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene_flow_npz.cpp

@@ -1,5 +1,8 @@
 #include "pair_layout.hpp"
 
+#include <Eigen/LU>
+#include <cmath>
+#include <cstring>
 #include <set>
 
 #include "finite_rows.hpp"
@@ -57,6 +60,55 @@ bool check_finite(const core::Points& points, const std::string& path, const std
 
 bool ends_with_2(const std::string& name) { return name.size() > 1 && name.back() == '2'; }
 
+std::vector<double> to_float64(const NpyArray& a) {
+  if (a.dtype == DType::kFloat64) {
+    std::vector<double> out(static_cast<std::size_t>(a.numel()));
+    std::memcpy(out.data(), a.bytes.data(), out.size() * sizeof(double));
+    return out;
+  }
+  const std::vector<float> f = a.to_float32();
+  return {f.begin(), f.end()};
+}
+
+constexpr const char* kEgoMotion = "ego_motion";
+constexpr const char* kDt = "dt";
+
+// The optional 4x4 ego motion: finite, last row (0 0 0 1), a rotation block within 1e-3 of orthonormal with
+// determinant +1.
+std::optional<Eigen::Matrix4d> optional_ego_motion(const NpzArchive& archive, const std::string& path) {
+  const auto it = archive.find(kEgoMotion);
+  if (it == archive.end()) return std::nullopt;
+  const NpyArray& a = it->second;
+  if (!is_floating(a.dtype) || a.shape != std::vector<std::int64_t>{4, 4}) {
+    throw core::FileError(path, "array 'ego_motion' must be a float [4,4] matrix, got " + dtype_name(a.dtype) + " " +
+                                    shape_text(a.shape));
+  }
+  const std::vector<double> v = to_float64(a);
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<std::size_t>(r * 4 + c)];
+  if (!m.allFinite()) throw core::FileError(path, "array 'ego_motion' has non-finite values");
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const bool rigid = (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() < 1e-6 &&
+                     (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
+                     r.determinant() > 0;
+  if (!rigid) throw core::FileError(path, "array 'ego_motion' is not a rigid motion [R t; 0 0 0 1]");
+  return m;
+}
+
+std::optional<double> optional_dt(const NpzArchive& archive, const std::string& path) {
+  const auto it = archive.find(kDt);
+  if (it == archive.end()) return std::nullopt;
+  const NpyArray& a = it->second;
+  if (!is_floating(a.dtype) || a.numel() != 1 || a.shape.size() > 1) {
+    throw core::FileError(path, "array 'dt' must be one float (seconds), got " + dtype_name(a.dtype) + " " +
+                                    shape_text(a.shape));
+  }
+  const double dt = to_float64(a).front();
+  if (!(dt > 0) || !std::isfinite(dt)) throw core::FileError(path, "array 'dt' must be > 0 seconds");
+  return dt;
+}
+
 }  // namespace
 
 core::FramePair pair_from_archive(const NpzArchive& archive, const std::string& path, const ReadOptions& options,
@@ -72,7 +124,10 @@ core::FramePair pair_from_archive(const NpzArchive& archive, const std::string& 
   pair.color1 = optional_points(archive, path, names.color1, names.pos1, n1);
   pair.color2 = optional_points(archive, path, names.color2, names.pos2, n2);
 
-  std::set<std::string> known{names.pos1, names.pos2, names.flow, names.color1, names.color2};
+  pair.ego_motion = optional_ego_motion(archive, path);
+  pair.dt = optional_dt(archive, path);
+
+  std::set<std::string> known{names.pos1, names.pos2, names.flow, names.color1, names.color2, kEgoMotion, kDt};
   if (names.valid != nullptr) {
     known.insert(names.valid);
     const auto it = archive.find(names.valid);
@@ -156,6 +211,11 @@ NpzArchive pair_to_archive(const core::FramePair& pair, const std::string& path,
   if (pair.flow) archive[names.flow] = array_from_points(*pair.flow);
   if (pair.color1) archive[names.color1] = array_from_points(*pair.color1);
   if (pair.color2) archive[names.color2] = array_from_points(*pair.color2);
+  if (pair.ego_motion) {
+    const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = *pair.ego_motion;
+    archive[kEgoMotion] = NpyArray::from_vector(std::vector<double>(m.data(), m.data() + 16), {4, 4});
+  }
+  if (pair.dt) archive[kDt] = NpyArray::from_vector(std::vector<double>{*pair.dt}, {});
 
   auto add_label = [&](const std::string& array_name, const std::string& what,
                        const std::vector<std::int32_t>& values, Eigen::Index expected, const std::string& length_name) {

@@ -1,5 +1,6 @@
 add_library(sceneflow_report
   analysis.cpp
+  learning_curves.cpp
   report_writer.cpp
   reproduce.cpp
 )

@@ -15,6 +15,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/core/json_config.hpp"
+#include "sceneflow/core/machine.hpp"
 #include "sceneflow/core/version.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/npz.hpp"
@@ -357,13 +358,21 @@ json write_report(const ReportInputs& in) {
       "The paper's numbers were measured by the authors on **real KITTI** and are shown for reference only; "
       "their absolute values are not comparable with simulated data.\n\n",
       in.test_files.size(),
-      p.protocol == "chunks"
-          ? fmt::format("the authors' protocol: consecutive {}-point windows of both frames centred on the mean of "
-                        "frame t, tail dropped",
-                        in.num_points)
-          : fmt::format("full-resolution inference: {} points of each frame sampled from the whole cloud, the flow "
-                        "interpolated (three nearest neighbours) to every point",
-                        in.num_points));
+      (p.protocol == "chunks"
+           ? fmt::format("the authors' protocol: consecutive {}-point windows of both frames centred on the mean of "
+                         "frame t, tail dropped",
+                         in.num_points)
+       : p.protocol == "patches"
+           ? fmt::format("local patches: the {} points of each frame nearest to farthest-point seeds of frame t, "
+                         "each point taking the flow of its nearest seed's patch",
+                         in.num_points)
+           : fmt::format("full-resolution inference: {} points of each frame sampled from the whole cloud, the flow "
+                         "interpolated (three nearest neighbours) to every point",
+                         in.num_points)) +
+          (p.ego_motion == "none" ? std::string()
+                                  : fmt::format("; frame t+1 compensated by the ego motion ({}) and the network "
+                                                "predicting the residual flow",
+                                                p.ego_motion)));
   md << fmt::format("Scaled down from the paper: {} points per frame (paper 2048), batch {} (paper 8), training steps "
                     "per stage: nuscenes-like {}, kitti-like {}; fine-tuning optimiser {}; nuscenes-like sweeps "
                     "cropped to the forward {}° when trained on; datasets: {}.\n\n",
@@ -505,8 +514,9 @@ json write_report(const ReportInputs& in) {
     nn::FlowNet3D ours = nn::load_model(ours_model);
     nn::FlowNet3D baseline = nn::load_model(in.pretrained);
     infer::InferenceOptions inference;
-    inference.protocol = p.protocol == "chunks" ? infer::Protocol::kChunksAll : infer::Protocol::kInterpolate;
+    inference.protocol = p.protocol == "chunks" ? infer::Protocol::kChunksAll : infer::parse_protocol(p.protocol);
     inference.sampling = infer::Sampling::kRandom;
+    inference.ego.source = registration::parse_ego_motion(p.ego_motion, "profile.ego_motion");
     inference.num_points = p.num_points;
     inference.ground.method = data::GroundRemoval::kLabels;
     inference.device = in.options.device;
@@ -559,6 +569,12 @@ json write_report(const ReportInputs& in) {
 
   // Provenance.
   md << "## Provenance\n\n";
+  const core::CpuInfo cpu = core::cpu_info();
+  std::string features;
+  for (const auto& f : cpu.features) features += (features.empty() ? "" : " ") + f;
+  md << fmt::format("- CPU: {} ({}); results are bit-identical only on the same kind of CPU with the same thread "
+                    "count\n",
+                    cpu.model, features.empty() ? "no vector extensions detected" : features);
   md << fmt::format("- sceneflow {}, commit {}\n- LibTorch {}, Eigen {}.{}.{}\n- threads: {}, device: {}\n- profile: {}, "
                     "seeds {}, data seed {}\n- pre-trained model: {}\n- wall time of this invocation: {:.0f} s\n",
                     core::version(), in.options.commit.empty() ? "unknown" : in.options.commit, TORCH_VERSION,
@@ -578,6 +594,7 @@ json write_report(const ReportInputs& in) {
   report["eval"] = in.eval;
   report["provenance"] = {{"version", core::version()}, {"commit", in.options.commit}, {"libtorch", TORCH_VERSION},
                           {"threads", in.options.threads}, {"device", in.options.device}, {"seeds", p.seeds},
+                          {"cpu", {{"model", cpu.model}, {"features", cpu.features}}},
                           {"data_seed", p.data_seed}, {"pretrained", in.pretrained}, {"stage_seconds", total}};
   const std::string text = md.str();
   io::write_file_atomically((fs::path(out) / "report.md").string(), std::vector<std::uint8_t>(text.begin(), text.end()));

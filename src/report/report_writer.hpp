@@ -30,12 +30,15 @@ struct Profile {
   std::int64_t render_scenes = 2;
   nlohmann::json pretrain;
   /// "chunks": the authors' consecutive windows (training on index windows); "interpolate": N points sampled
-  /// from the whole cloud (training on random subsets), flow interpolated to every point.
+  /// from the whole cloud (training on random subsets), flow interpolated to every point; "patches": local
+  /// N-point patches (training on patches).
   std::string protocol = "chunks";
   /// Forward field of view kept of the nuscenes-like 360° sweeps when training on them (360: all).
   double nuscenes_crop_fov_deg = 360.0;
   /// Adam settings of the fine-tuning stages (empty: the paper's, lr 1e-4).
   nlohmann::json optim;
+  /// Ego-motion compensation of every training stage and of the evaluation (none: the paper's setting).
+  std::string ego_motion = "none";
 };
 
 /// Per scored point of a whole test split: end-point error, ground-truth

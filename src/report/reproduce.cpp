@@ -31,7 +31,7 @@ namespace {
 Profile parse_profile(const json& j) {
   core::reject_unknown_keys(j, {"name", "description", "tables", "seeds", "ablation_seeds", "data_seed", "data",
                                 "num_points", "batch_size", "steps", "val_every", "render_scenes", "pretrain", "protocol",
-                                "nuscenes_crop_fov_deg", "optim"},
+                                "nuscenes_crop_fov_deg", "optim", "ego_motion"},
                             "profile");
   Profile p;
   const auto get = [&j](const char* key, auto fallback) {
@@ -54,6 +54,7 @@ Profile parse_profile(const json& j) {
     p.protocol = get("protocol", std::string("chunks"));
     p.nuscenes_crop_fov_deg = get("nuscenes_crop_fov_deg", 360.0);
     p.optim = get("optim", json::object());
+    p.ego_motion = get("ego_motion", std::string("none"));
   } catch (const json::exception& e) {
     throw core::ConfigError("profile", std::string("wrong type: ") + e.what());
   }
@@ -62,9 +63,10 @@ Profile parse_profile(const json& j) {
       throw core::ConfigError("profile.tables", "unknown table '" + t + "' (table1, ablation, leave_one_out, lambda)");
     }
   }
-  if (p.protocol != "chunks" && p.protocol != "interpolate") {
-    throw core::ConfigError("profile.protocol", "must be chunks or interpolate, got '" + p.protocol + "'");
+  if (p.protocol != "chunks" && p.protocol != "interpolate" && p.protocol != "patches") {
+    throw core::ConfigError("profile.protocol", "must be chunks, interpolate or patches, got '" + p.protocol + "'");
   }
+  registration::parse_ego_motion(p.ego_motion, "profile.ego_motion");
   if (!(p.nuscenes_crop_fov_deg > 0 && p.nuscenes_crop_fov_deg <= 360)) {
     throw core::ConfigError("profile.nuscenes_crop_fov_deg", "must lie in (0, 360]");
   }
@@ -195,7 +197,10 @@ class Pipeline {
       d["ground"] = "none";
     }
     d["num_points"] = p_.num_points;
-    d["sampling"] = preset == "flying" || p_.protocol == "interpolate" ? "random" : "window";
+    d["sampling"] = preset == "flying" || p_.protocol == "interpolate" ? "random"
+                    : p_.protocol == "patches"                         ? "patch"
+                                                                        : "window";
+    if (preset != "flying") d["ego_motion"] = p_.ego_motion;
     return d;
   }
 
@@ -260,8 +265,9 @@ class Pipeline {
         predictor = eval::icp_predictor(ground);
       } else {
         infer::InferenceOptions inference;
-        inference.protocol = p_.protocol == "chunks" ? infer::Protocol::kChunks : infer::Protocol::kInterpolate;
+        inference.protocol = infer::parse_protocol(p_.protocol, "profile.protocol");
         inference.sampling = infer::Sampling::kRandom;  // as the training subsets
+        inference.ego.source = registration::parse_ego_motion(p_.ego_motion, "profile.ego_motion");
         inference.num_points = p_.num_points;
         inference.batch_size = p_.batch_size;
         inference.ground = ground;

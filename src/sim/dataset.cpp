@@ -14,6 +14,7 @@
 #include "sceneflow/core/version.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/flyingthings_npz.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/raw_sweeps.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
 #include "sceneflow/sim/ground_truth.hpp"
@@ -58,6 +59,7 @@ DatasetSpec DatasetSpec::defaults(DatasetPreset preset) {
       s.eval = 30;
       s.sweeps = 20;
       s.dt = 0.05;
+      s.test = 30;
       s.crop_fov_deg = 360.0;
       s.sensor = lidar_preset("hdl32");
       break;
@@ -72,11 +74,15 @@ DatasetSpec DatasetSpec::defaults(DatasetPreset preset) {
 
 std::string DatasetSpec::eval_split() const { return preset == DatasetPreset::kKittiLike ? "test" : "val"; }
 
-std::vector<std::string> DatasetSpec::splits() const { return {"train", eval_split()}; }
+std::vector<std::string> DatasetSpec::splits() const {
+  if (preset == DatasetPreset::kNuscenesLike && test > 0) return {"train", "val", "test"};
+  return {"train", eval_split()};
+}
 
 std::int64_t DatasetSpec::split_size(const std::string& split) const {
   if (split == "train") return train;
   if (split == eval_split()) return eval;
+  if (split == "test" && preset == DatasetPreset::kNuscenesLike) return test;
   throw core::ConfigError("split", "unknown split '" + split + "' for " + to_string(preset) + " (expected train or " +
                                        eval_split() + ")");
 }
@@ -99,7 +105,9 @@ void DatasetSpec::apply_json(const json& j) {
   f.read("train", train);
   f.read(eval_split().c_str(), eval);
   const std::string other = eval_split() == "test" ? "val" : "test";
-  if (f.has(other.c_str())) {
+  if (preset == DatasetPreset::kNuscenesLike) {
+    f.read("test", test);
+  } else if (f.has(other.c_str())) {
     throw core::ConfigError(other, to_string(preset) + " has a '" + eval_split() + "' split, not '" + other + "'");
   }
   const bool driving = preset != DatasetPreset::kFlying;
@@ -132,7 +140,10 @@ json DatasetSpec::to_json() const {
     j["flying"] = flying.to_json();
     return j;
   }
-  if (preset == DatasetPreset::kNuscenesLike) j["sweeps"] = sweeps;
+  if (preset == DatasetPreset::kNuscenesLike) {
+    j["test"] = test;
+    j["sweeps"] = sweeps;
+  }
   j["dt"] = dt;
   j["crop_fov_deg"] = crop_fov_deg;
   j["world"] = world.to_json();
@@ -143,6 +154,7 @@ json DatasetSpec::to_json() const {
 void DatasetSpec::validate() const {
   if (train < 0) throw core::ConfigError("train", fmt::format("count must be >= 0, got {}", train));
   if (eval < 0) throw core::ConfigError(eval_split(), fmt::format("count must be >= 0, got {}", eval));
+  if (test < 0) throw core::ConfigError("test", fmt::format("count must be >= 0, got {}", test));
   if (train > 10000000 || eval > 10000000) throw core::ConfigError("train", "at most 10000000 scenes per split");
   if (preset == DatasetPreset::kFlying) {
     flying.validate();
@@ -224,6 +236,7 @@ SimulatedSequence sequence_prefix(const DatasetSpec& spec, const std::string& sp
     Sweep sweep = cast_sweep(world, snapshot, spec.sensor, world.sensor_pose(t, spec.sensor.mount_height_m), t,
                              combine_seed(seed, 100 + static_cast<std::uint64_t>(k)));
     seq.sweeps.push_back(sweep.cloud());
+    seq.poses.push_back(sweep.world_from_sensor.matrix());
     if (k > 0) seq.pairs.push_back(make_frame_pair(world, spec.sensor, previous, sweep, snapshot));
     previous = std::move(sweep);
   }
@@ -322,6 +335,7 @@ json write_dataset(const DatasetSpec& spec, const std::string& out_dir, const co
             local_points += seq.sweeps[s].size();
             ++local_sweeps;
           }
+          io::write_poses((dir / "poses.txt").string(), seq.poses);
           for (std::size_t p = 0; p < seq.pairs.size(); ++p) {
             io::write_kitti_sceneflow((dir / "ground_truth" / file_name(static_cast<std::int64_t>(p), ".npz")).string(),
                                       seq.pairs[p]);

@@ -109,6 +109,8 @@ core::FramePair make_frame_pair(const World& world, const SensorConfig& sensor, 
   pair.labels2["ground"] = sweep2.ground;
   pair.labels2["object_id"] = sweep2.object_id;
   pair.labels2["class"] = sweep2.semantic;
+  pair.ego_motion = (sweep2.world_from_sensor.inverse() * sweep1.world_from_sensor).matrix();
+  pair.dt = sweep2.time - sweep1.time;
   return pair;
 }
 

@@ -13,6 +13,6 @@ add_library(sceneflow_train
 add_library(sceneflow::train ALIAS sceneflow_train)
 sceneflow_target_defaults(sceneflow_train)
 target_link_libraries(sceneflow_train
-  PUBLIC sceneflow::losses sceneflow::nn sceneflow::data sceneflow::metrics sceneflow::core torch
+  PUBLIC sceneflow::registration sceneflow::sim sceneflow::losses sceneflow::nn sceneflow::data sceneflow::metrics sceneflow::core torch
          nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE sceneflow::io fmt::fmt)

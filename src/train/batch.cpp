@@ -119,13 +119,21 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
       idx1 = data::farthest_point_subsample(*p1, n, uniform_index(rng, n1));
       idx2 = data::farthest_point_subsample(*p2, n, uniform_index(rng, n2));
       break;
+    case PointSampling::kPatch: {
+      const Eigen::Vector3f centre = p1->row(uniform_index(rng, n1)).transpose();
+      idx1 = data::nearest_indices(*p1, centre, n);
+      idx2 = data::nearest_indices(*p2, centre, n);
+      break;
+    }
   }
-  // Centred on the mean of the whole frame-1 cloud, as predict_flow does before its windows.
-  const Eigen::Vector3f offset = -data::centroid(*p1);
   Example out;
   out.flipped = flip;
   out.pos1 = core::select_rows(*p1, idx1);
   out.pos2 = core::select_rows(*p2, idx2);
+  // Centred on the mean of the whole frame-1 cloud, as predict_flow does before its windows; a patch on its
+  // own frame-1 mean, as the patch protocol does.
+  const Eigen::Vector3f offset =
+      data.sampling == PointSampling::kPatch ? -data::centroid(out.pos1) : -data::centroid(*p1);
   data::translate(out.pos1, offset);
   data::translate(out.pos2, offset);
   if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
@@ -183,9 +191,10 @@ std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) co
     if (it != cache_->pairs.end()) return it->second;
   }
   const std::string name = dataset_.describe(item);
-  auto pair = std::make_shared<const core::FramePair>(crop_for_training(
-      remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, name), data_.crop_fov_deg,
-      name));
+  auto pair = std::make_shared<const core::FramePair>(compensate_for_training(
+      crop_for_training(remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, name),
+                        data_.crop_fov_deg, name),
+      data_.ego_motion, name));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
   return pair;

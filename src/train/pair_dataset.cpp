@@ -9,6 +9,7 @@
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/sequence.hpp"
 
 namespace sceneflow::train {
@@ -49,6 +50,34 @@ std::string sweep_folder(const std::string& sequence) {
   return sequence;
 }
 
+// The poses of a sequence: poses.txt in the sequence folder (the parent of sweeps/) or in the sweep folder;
+// empty when there is none. A file with another count than the sweeps is an error naming it.
+std::vector<Eigen::Matrix4d> sequence_poses(const std::string& sweep_folder, std::int64_t sweeps) {
+  const fs::path folder(sweep_folder);
+  for (const fs::path& candidate : {folder / "poses.txt", folder.parent_path() / "poses.txt"}) {
+    std::error_code ec;
+    if (!fs::is_regular_file(candidate, ec)) continue;
+    if (candidate.parent_path() != folder && folder.filename() != "sweeps") continue;
+    std::vector<Eigen::Matrix4d> poses = io::read_poses(candidate.string());
+    if (static_cast<std::int64_t>(poses.size()) != sweeps) {
+      throw core::FileError(candidate.string(), "has " + std::to_string(poses.size()) + " poses but the sequence has " +
+                                                    std::to_string(sweeps) + " sweeps");
+    }
+    return poses;
+  }
+  return {};
+}
+
+PairEntry make_entry(std::string file, std::string second, bool labeled, std::int64_t source, std::int64_t group) {
+  PairEntry e;
+  e.file = std::move(file);
+  e.second = std::move(second);
+  e.labeled = labeled;
+  e.source = source;
+  e.group = group;
+  return e;
+}
+
 bool holds_sweeps(const std::string& folder) {
   for (const std::string& file : sorted_entries(folder, false, "")) {
     if (io::has_cloud_extension(fs::path(file).filename().string())) return true;
@@ -63,8 +92,38 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
   std::int64_t group = 0;
   for (std::size_t s = 0; s < sources.size(); ++s) {
     const DataSource& source = sources[s];
-    require_folder(source.path);
     const bool labeled = use_labels && source.labels;
+    if (source.kind == SourceKind::kSimulate) {
+      const std::string item = key + "[" + std::to_string(s) + "]";
+      auto simulated = std::make_shared<SimulatedSource>();
+      simulated->split = source.split;
+      sim::DatasetSpec* spec = &simulated->spec;
+      try {
+        *spec = sim::DatasetSpec::defaults(sim::parse_dataset_preset(source.preset));
+        spec->apply_json(source.sim);
+        spec->seed = source.sim_seed;
+        if (source.split == "train") {
+          spec->train = source.scenes;
+        } else if (source.split == spec->eval_split()) {
+          spec->eval = source.scenes;
+        } else if (source.split == "test" && spec->preset == sim::DatasetPreset::kNuscenesLike) {
+          spec->test = source.scenes;
+        } else {
+          throw core::ConfigError("split", "unknown split '" + source.split + "' for " + source.preset);
+        }
+        spec->validate();
+      } catch (const core::ConfigError& e) {
+        throw core::ConfigError(item + "." + e.key(), e.reason());
+      }
+      for (std::int64_t i = 0; i < source.scenes; ++i) {
+        PairEntry e = make_entry(source.path, "", labeled, static_cast<std::int64_t>(s), group++);
+        e.simulated = simulated;
+        e.scene = i;
+        dataset.entries_.push_back(std::move(e));
+      }
+      continue;
+    }
+    require_folder(source.path);
     SourceKind kind = source.kind;
     const std::vector<std::string> pair_files = sorted_entries(source.path, false, ".npz");
     if (kind == SourceKind::kAuto) kind = pair_files.empty() ? SourceKind::kSequences : SourceKind::kPairs;
@@ -72,7 +131,7 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
     if (kind == SourceKind::kPairs) {
       if (pair_files.empty()) throw core::FileError(source.path, "holds no .npz pair file");
       for (const std::string& file : pair_files) {
-        dataset.entries_.push_back({file, "", labeled, static_cast<std::int64_t>(s), group++});
+        dataset.entries_.push_back(make_entry(file, "", labeled, static_cast<std::int64_t>(s), group++));
       }
     } else {
       std::vector<std::string> sequences;
@@ -90,11 +149,17 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
       for (const std::string& folder : sequences) {
         const io::SweepSequence sequence(folder);
         const auto& paths = sequence.paths();
+        const std::vector<Eigen::Matrix4d> poses = sequence_poses(folder, sequence.size());
         for (std::int64_t k = 0; k < sequence.num_pairs(source.stride); ++k) {
           // Sweeps carry no flow, so these pairs are unlabeled whatever the source says.
-          dataset.entries_.push_back({paths[static_cast<std::size_t>(k)],
-                                      paths[static_cast<std::size_t>(k + source.stride)], false,
-                                      static_cast<std::int64_t>(s), group});
+          PairEntry e = make_entry(paths[static_cast<std::size_t>(k)],
+                                   paths[static_cast<std::size_t>(k + source.stride)], false,
+                                   static_cast<std::int64_t>(s), group);
+          if (!poses.empty()) {
+            e.ego_motion = io::relative_motion(poses[static_cast<std::size_t>(k)],
+                                               poses[static_cast<std::size_t>(k + source.stride)]);
+          }
+          dataset.entries_.push_back(std::move(e));
         }
         ++group;
       }
@@ -118,6 +183,11 @@ bool PairDataset::any_labeled() const {
 
 std::string PairDataset::describe(std::int64_t i) const {
   const PairEntry& e = entry(i);
+  if (e.simulated) {
+    const sim::DatasetSpec& spec = e.simulated->spec;
+    return "simulated " + sim::to_string(spec.preset) + " seed " + std::to_string(spec.seed) + " " +
+           e.simulated->split + " scene " + std::to_string(e.scene);
+  }
   return e.second.empty() ? e.file : e.file + " + " + fs::path(e.second).filename().string();
 }
 
@@ -145,8 +215,12 @@ core::FramePair PairDataset::read(std::int64_t i, bool drop_non_finite) const {
   io::ReadOptions options;
   options.drop_non_finite = drop_non_finite;
   core::FramePair pair;
-  if (e.second.empty()) {
-    pair = io::read_pair(e.file, options);
+  if (e.simulated || e.second.empty()) {
+    if (e.simulated) {
+      pair = sim::make_scene(e.simulated->spec, e.simulated->split, e.scene);
+    } else {
+      pair = io::read_pair(e.file, options);
+    }
     if (!e.labeled) {
       // Unlabeled use: only the ground mask (pre-processing, as the paper's KITTI files) survives.
       pair.flow.reset();
@@ -161,6 +235,7 @@ core::FramePair PairDataset::read(std::int64_t i, bool drop_non_finite) const {
   } else {
     pair.pos1 = io::read_cloud(e.file, options).xyz;
     pair.pos2 = io::read_cloud(e.second, options).xyz;
+    pair.ego_motion = e.ego_motion;
   }
   if (pair.pos1.rows() == 0) throw core::FileError(e.file, "frame 1 is empty");
   if (pair.pos2.rows() == 0) throw core::FileError(e.second.empty() ? e.file : e.second, "frame 2 is empty");
@@ -169,6 +244,20 @@ core::FramePair PairDataset::read(std::int64_t i, bool drop_non_finite) const {
 
 void PairDataset::append(const PairDataset& other) {
   entries_.insert(entries_.end(), other.entries_.begin(), other.entries_.end());
+}
+
+core::FramePair compensate_for_training(const core::FramePair& pair, registration::EgoMotion source,
+                                        const std::string& name) {
+  if (source == registration::EgoMotion::kNone) return pair;
+  registration::EgoMotionOptions options;
+  options.source = source;
+  try {
+    return registration::compensate(pair, registration::estimate_ego_motion(pair, pair.pos1, pair.pos2, options));
+  } catch (const core::FileError&) {
+    throw;
+  } catch (const core::Error& e) {
+    throw core::FileError(name, std::string("data.ego_motion: ") + e.what());
+  }
 }
 
 core::FramePair crop_for_training(const core::FramePair& pair, double fov_deg, const std::string& name) {

@@ -9,6 +9,16 @@
 
 namespace sceneflow::train {
 
+namespace {
+
+at::Tensor supervised_term(const ObjectiveConfig& objective, const at::Tensor& flow, const at::Tensor& truth,
+                           const at::Tensor& mask) {
+  return objective.supervised_loss == SupervisedLoss::kEpe ? losses::epe_loss(flow, truth, mask)
+                                                           : losses::supervised_loss(flow, truth, mask);
+}
+
+}  // namespace
+
 StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
                           const c10::Device& device, bool evaluate_all_terms) {
   const at::Tensor pos1 = batch.pos1.to(device);
@@ -25,7 +35,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   if (objective.type == ObjectiveType::kSupervised) {
     if (!truth.defined()) throw core::Error("supervised objective: the batch has no ground-truth flow");
     out.flow = g(pos1, pos2);
-    out.supervised = losses::supervised_loss(out.flow, truth, mask);
+    out.supervised = supervised_term(objective, out.flow, truth, mask);
     out.total = out.supervised;
     if (evaluate_all_terms) {
       losses::SelfSupervisedLossOptions report = objective.self_supervised;
@@ -45,7 +55,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   out.cycle = ss.cycle;
   out.total = ss.total;
   if (truth.defined() && (objective.type == ObjectiveType::kMixed || evaluate_all_terms)) {
-    out.supervised = losses::supervised_loss(out.flow, truth, mask);
+    out.supervised = supervised_term(objective, out.flow, truth, mask);
     if (objective.type == ObjectiveType::kMixed) {
       out.total = out.total + out.supervised * objective.w_supervised;
     } else {

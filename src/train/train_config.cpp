@@ -35,9 +35,15 @@ std::string enum_name(Enum value, const std::pair<const char*, Enum> (&names)[N]
 }
 
 constexpr std::pair<const char*, SourceKind> kSourceKinds[] = {
-    {"auto", SourceKind::kAuto}, {"pairs", SourceKind::kPairs}, {"sequences", SourceKind::kSequences}};
+    {"auto", SourceKind::kAuto},
+    {"pairs", SourceKind::kPairs},
+    {"sequences", SourceKind::kSequences},
+    {"simulate", SourceKind::kSimulate}};
 constexpr std::pair<const char*, PointSampling> kSamplings[] = {
-    {"window", PointSampling::kWindow}, {"random", PointSampling::kRandom}, {"fps", PointSampling::kFarthestPoint}};
+    {"window", PointSampling::kWindow},
+    {"random", PointSampling::kRandom},
+    {"fps", PointSampling::kFarthestPoint},
+    {"patch", PointSampling::kPatch}};
 constexpr std::pair<const char*, WindowStart> kWindowStarts[] = {{"random", WindowStart::kRandom},
                                                                  {"aligned", WindowStart::kAligned}};
 constexpr std::pair<const char*, WindowPairing> kWindowPairings[] = {{"same", WindowPairing::kSame},
@@ -45,6 +51,8 @@ constexpr std::pair<const char*, WindowPairing> kWindowPairings[] = {{"same", Wi
 constexpr std::pair<const char*, ObjectiveType> kObjectives[] = {{"supervised", ObjectiveType::kSupervised},
                                                                  {"self_supervised", ObjectiveType::kSelfSupervised},
                                                                  {"mixed", ObjectiveType::kMixed}};
+constexpr std::pair<const char*, SupervisedLoss> kSupervisedLosses[] = {{"squared", SupervisedLoss::kSquared},
+                                                                       {"epe", SupervisedLoss::kEpe}};
 constexpr std::pair<const char*, BestMetric> kBestMetrics[] = {
     {"auto", BestMetric::kAuto}, {"epe", BestMetric::kEpe}, {"loss", BestMetric::kLoss}};
 
@@ -64,14 +72,30 @@ std::vector<DataSource> read_sources(const json* value, const std::string& key, 
       r.read("kind", kind);
       r.read("labels", source.labels);
       r.read("stride", source.stride);
-      r.finish();
       source.kind = parse_source_kind(kind, r.name("kind"));
+      if (source.kind == SourceKind::kSimulate) {
+        r.read("preset", source.preset);
+        r.read("seed", source.sim_seed);
+        r.read("scenes", source.scenes);
+        r.read("split", source.split);
+        if (const json* sim = r.get("sim")) {
+          if (!sim->is_object()) throw core::ConfigError(r.name("sim"), "expected an object of simulator settings");
+          source.sim = *sim;
+        }
+        if (source.preset.empty()) throw core::ConfigError(r.name("preset"), "required for kind simulate");
+        detail::require_at_least(r.name("scenes"), source.scenes, 1);
+        if (source.path.empty()) source.path = "simulate:" + source.preset;
+      }
+      r.finish();
       detail::require_at_least(r.name("stride"), source.stride, 1);
     } else {
       throw core::ConfigError(item_key, "expected a folder path or an object with \"path\"");
     }
     if (source.path.empty()) throw core::ConfigError(item_key + ".path", "must name a folder");
-    if (validation) {
+    if (validation && source.kind == SourceKind::kSimulate && source.split == "test") {
+      throw core::ConfigError(item_key + ".split", "validation never uses a test split");
+    }
+    if (validation && source.kind != SourceKind::kSimulate) {
       const std::filesystem::path p = std::filesystem::path(source.path).lexically_normal();
       const std::string leaf = (p.has_filename() ? p.filename() : p.parent_path().filename()).string();
       if (leaf == "test") {
@@ -91,7 +115,15 @@ double float_value(float value) { return std::stod(fmt::format("{}", value)); }
 json sources_to_json(const std::vector<DataSource>& sources) {
   json out = json::array();
   for (const auto& s : sources) {
-    out.push_back({{"path", s.path}, {"kind", to_string(s.kind)}, {"labels", s.labels}, {"stride", s.stride}});
+    json j = {{"path", s.path}, {"kind", to_string(s.kind)}, {"labels", s.labels}, {"stride", s.stride}};
+    if (s.kind == SourceKind::kSimulate) {
+      j["preset"] = s.preset;
+      j["seed"] = s.sim_seed;
+      j["scenes"] = s.scenes;
+      j["split"] = s.split;
+      j["sim"] = s.sim;
+    }
+    out.push_back(j);
   }
   return out;
 }
@@ -117,6 +149,8 @@ DataConfig read_data(const json& j) {
   r.read("ransac_inlier_distance", inlier);
   r.read("ransac_candidate_max_z", candidate_max_z);
   r.read("crop_fov_deg", d.crop_fov_deg);
+  std::string ego = registration::to_string(d.ego_motion);
+  r.read("ego_motion", ego);
   r.read("drop_non_finite", d.drop_non_finite);
   r.read("cache_size", d.cache_size);
   r.read("workers", d.workers);
@@ -127,6 +161,7 @@ DataConfig read_data(const json& j) {
   }
   detail::require_at_least("data.val_scenes", d.val_scenes, 0);
   detail::require_at_least("data.num_points", d.num_points, 1);
+  d.ego_motion = registration::parse_ego_motion(ego, "data.ego_motion");
   d.sampling = parse_point_sampling(sampling, "data.sampling");
   d.window_start = parse_window_start(window_start, "data.window_start");
   d.window_pairing = parse_window_pairing(window_pairing, "data.window_pairing");
@@ -148,7 +183,9 @@ ObjectiveConfig read_objective(const json& j) {
   ObjectiveConfig o;
   JsonReader r(j, "objective");
   std::string type = to_string(o.type);
+  std::string supervised_loss = to_string(o.supervised_loss);
   r.read("type", type);
+  r.read("supervised_loss", supervised_loss);
   r.read("w_nn", o.self_supervised.w_nn);
   r.read("w_cycle", o.self_supervised.w_cycle);
   r.read("lambda", o.self_supervised.lambda);
@@ -156,6 +193,7 @@ ObjectiveConfig read_objective(const json& j) {
   r.read("w_supervised", o.w_supervised);
   r.finish();
   o.type = parse_objective_type(type, "objective.type");
+  o.supervised_loss = parse_supervised_loss(supervised_loss, "objective.supervised_loss");
   if (o.type != ObjectiveType::kSupervised) o.self_supervised.validate("objective");
   detail::require_unit_interval("objective.flip_prob", o.flip_prob);
   if (o.type == ObjectiveType::kMixed) detail::require_positive("objective.w_supervised", o.w_supervised);
@@ -236,6 +274,10 @@ BestMetric parse_best_metric(const std::string& text, const std::string& key) {
   return parse_enum(text, key, kBestMetrics);
 }
 std::string to_string(BestMetric metric) { return enum_name(metric, kBestMetrics); }
+SupervisedLoss parse_supervised_loss(const std::string& text, const std::string& key) {
+  return parse_enum(text, key, kSupervisedLosses);
+}
+std::string to_string(SupervisedLoss loss) { return enum_name(loss, kSupervisedLosses); }
 
 double OptimConfig::learning_rate(std::int64_t step) const {
   if (lr_decay_every <= 0 || lr_decay == 1.0) return lr;
@@ -253,6 +295,11 @@ TrainConfig train_config_from_json(const json& j) {
   if (const json* model = r.get("model"); model && !model->is_null()) {
     c.model = nn::flownet3d_options_from_json(*model, "model");
     c.model->validate("model");
+  }
+  if (const json* o = r.get("init")) {
+    JsonReader init(*o, "init");
+    init.read("zero_head", c.init.zero_head);
+    init.finish();
   }
   if (const json* o = r.get("objective")) c.objective = read_objective(*o);
   if (const json* o = r.get("optim")) c.optim = read_optim(*o);
@@ -279,11 +326,13 @@ json train_config_to_json(const TrainConfig& c) {
                {"ransac_inlier_distance", float_value(c.data.ground.ransac.inlier_distance)},
                {"ransac_candidate_max_z", float_value(c.data.ground.ransac.candidate_max_z)},
                {"crop_fov_deg", c.data.crop_fov_deg},
+               {"ego_motion", registration::to_string(c.data.ego_motion)},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},
                {"workers", c.data.workers}};
   const auto& ss = c.objective.self_supervised;
   json objective = {{"type", to_string(c.objective.type)},
+                    {"supervised_loss", to_string(c.objective.supervised_loss)},
                     {"w_nn", ss.w_nn},
                     {"w_cycle", ss.w_cycle},
                     {"lambda", ss.lambda},
@@ -306,7 +355,9 @@ json train_config_to_json(const TrainConfig& c) {
                    {"val_every", s.val_every},
                    {"checkpoint_every", s.checkpoint_every},
                    {"best_metric", to_string(s.best_metric)}};
-  json out = {{"seed", c.seed}, {"data", data}, {"objective", objective}, {"optim", optim}, {"schedule", schedule}};
+  json out = {{"seed", c.seed},        {"init", {{"zero_head", c.init.zero_head}}},
+              {"data", data},          {"objective", objective},
+              {"optim", optim},        {"schedule", schedule}};
   if (c.model) out["model"] = nn::flownet3d_options_to_json(*c.model);
   return out;
 }

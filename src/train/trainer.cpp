@@ -3,6 +3,7 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <fmt/core.h>
+#include <torch/csrc/autograd/grad_mode.h>
 #include <torch/optim/adam.h>
 
 #include <chrono>
@@ -248,6 +249,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   } else {
     if (!config.model) config.model = nn::FlowNet3DOptions();
     model = nn::FlowNet3D(*config.model);
+    if (config.init.zero_head) {
+      at::NoGradGuard no_grad;
+      for (auto& p : model->fc2->parameters()) p.zero_();
+    }
   }
   if (config.model->sa1().npoint() > config.data.num_points) {
     throw core::ConfigError("data.num_points", fmt::format("must be >= the model's sa1.npoint ({}), got {}",

@@ -28,6 +28,7 @@ nlohmann::json ValidationResult::to_json() const {
     j["labeled_pairs"] = labeled_pairs;
     j["supervised"] = supervised;
     j["epe"] = errors.epe();
+    j["zero_epe"] = zero_errors.epe();
     j["acc_strict"] = errors.acc_strict_rate();
     j["acc_relaxed"] = errors.acc_relaxed_rate();
     j["outliers"] = errors.outlier_rate();
@@ -63,7 +64,9 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
       for (std::int64_t s = 0; s < batch.pos1.size(0); ++s) {
         if (!batch.labeled[s].item<bool>()) continue;
         ++labeled;
-        r.errors.add(metrics::flow_error_sums(to_points(flow[s]), to_points(batch.flow[s])));
+        const core::Points truth = to_points(batch.flow[s]);
+        r.errors.add(metrics::flow_error_sums(to_points(flow[s]), truth));
+        r.zero_errors.add(metrics::flow_error_sums(core::Points::Zero(truth.rows(), 3), truth));
       }
       r.labeled_pairs += labeled;
       supervised_sum += value_of(l.supervised) * static_cast<double>(labeled);

@@ -151,7 +151,7 @@ TEST(Cli, ReproduceRejectsABadProfileBeforeAnyWork) {
   }
   CliRun r = run("reproduce --profile " + profile + " --out " + dir + "/out");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.output.find("profile.protocol: must be chunks or interpolate"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("profile.protocol: must be chunks, interpolate or patches"), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/out/data")) << "no dataset may be written for a bad profile";
   r = run("reproduce --profile " + profile + " --set protocol=interpolate --set nuscenes_crop_fov_deg=0 --out " + dir +
@@ -182,6 +182,55 @@ TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   EXPECT_EQ(cloud.size(), 300);
   EXPECT_EQ(cloud.fields.count("red"), 1u);
   EXPECT_EQ(cloud.fields.count("flow_z"), 1u);
+}
+
+TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
+  const std::string dir = temp_dir("eval_ego");
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, dir + "/model.pt");
+  std::filesystem::create_directories(dir + "/data/test");
+  std::filesystem::create_directories(dir + "/data/train");
+  core::FramePair pair = labeled_pair(300, 7);
+  pair.ego_motion = Eigen::Matrix4d::Identity();
+  (*pair.ego_motion)(0, 3) = 0.5;  // the flow of labeled_pair: a 0.5 m translation in x
+  io::write_kitti_sceneflow(dir + "/data/test/000000.npz", pair);
+  io::write_kitti_sceneflow(dir + "/data/train/000000.npz", labeled_pair(200, 8));
+  const CliRun r = run("eval " + dir + "/data/test -m " + dir + "/model.pt --num-points 128 --protocol patches "
+                       "--ego-motion none --ego-motion poses --ego-motion icp --baseline mean-flow "
+                       "--baseline oracle-translation --baseline oracle-rigid --json " + dir + "/eval.json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* name : {"[ego poses]", "[ego icp]", "mean flow of data/train", "oracle translation (labels)",
+                           "oracle rigid (labels)"}) {
+    EXPECT_NE(r.output.find(name), std::string::npos) << name << "\n" << r.output;
+  }
+
+  const CliRun no_train = run("eval " + dir + "/data/train --baseline mean-flow");
+  EXPECT_EQ(no_train.code, 2) << no_train.output;
+  EXPECT_NE(no_train.output.find("--mean-flow-from"), std::string::npos) << no_train.output;
+  const CliRun bad = run("eval " + dir + "/data/test -m " + dir + "/model.pt --ego-motion gps");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--ego-motion"), std::string::npos) << bad.output;
+  // A pair without poses under `poses` is one line naming the problem, not a crash.
+  io::write_kitti_sceneflow(dir + "/data/test/000000.npz", labeled_pair(300, 7));
+  const CliRun no_poses = run("infer -m " + dir + "/model.pt " + dir + "/data/test/000000.npz --num-points 128 "
+                              "--ego-motion poses");
+  EXPECT_EQ(no_poses.code, 1) << no_poses.output;
+  EXPECT_NE(no_poses.output.find("poses"), std::string::npos) << no_poses.output;
+}
+
+TEST(Cli, CurvesPlotsRunsAndNamesAMissingLog) {
+  const std::string dir = temp_dir("curves");
+  std::FILE* f = std::fopen((dir + "/log.jsonl").c_str(), "wb");
+  ASSERT_NE(f, nullptr);
+  std::fputs("{\"type\":\"val\",\"step\":5,\"epe\":0.5}\n", f);
+  std::fclose(f);
+  const CliRun ok = run("curves " + dir + " -o " + dir + "/c.png --x time");
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/c.png"));
+  std::filesystem::create_directories(dir + "/empty");
+  const CliRun missing = run("curves " + dir + "/empty -o " + dir + "/d.png");
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("log.jsonl"), std::string::npos) << missing.output;
 }
 
 TEST(Cli, InferRendersThePredictionAsPng) {

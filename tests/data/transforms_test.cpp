@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <random>
 #include <set>
 
 #include "sceneflow/core/error.hpp"
@@ -205,6 +207,27 @@ TEST(RemoveGround, CloudByHeightKeepsFields) {
   const core::PointCloud out = remove_ground(cloud, GroundRemovalOptions{});
   ASSERT_EQ(out.size(), 1);
   EXPECT_EQ(out.fields.at("intensity"), (std::vector<float>{2}));
+}
+
+TEST(NearestIndices, AreTheNClosestPointsInIndexOrder) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<float> u(-5.f, 5.f);
+  Points p(300, 3);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << u(rng), u(rng), u(rng);
+  const Eigen::Vector3f centre(1.f, -0.5f, 0.2f);
+  const Indices got = nearest_indices(p, centre, 40);
+  // Brute force: sort every index by distance, keep 40, sort by index.
+  Indices all(300);
+  std::iota(all.begin(), all.end(), 0);
+  std::stable_sort(all.begin(), all.end(), [&](std::int64_t a, std::int64_t b) {
+    return (p.row(a).transpose() - centre).squaredNorm() < (p.row(b).transpose() - centre).squaredNorm();
+  });
+  Indices expected(all.begin(), all.begin() + 40);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(got, expected);
+  EXPECT_EQ(nearest_indices(p.topRows(3), centre, 5), (Indices{0, 1, 2, 0, 1}));
+  EXPECT_THROW(nearest_indices(Points(0, 3), centre, 2), core::Error);
+  EXPECT_TRUE(nearest_indices(Points(0, 3), centre, 0).empty());
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 sceneflow_add_test_suite(test_eval
   SOURCES
-    icp_test.cpp
     moving_points_test.cpp
     evaluate_test.cpp
   LIBS sceneflow::eval sceneflow::io sceneflow::nn torch)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 
 #include "sceneflow/core/error.hpp"
@@ -137,6 +138,73 @@ TEST(Evaluate, ReadsADatasetFolderAndNamesFilesWithoutGroundTruth) {
   } catch (const core::FileError& e) {
     EXPECT_EQ(e.reason(), "no such folder");
   }
+}
+
+// A driving-like pair from first principles: 60 static points that move with the ego motion T, 10 points of
+// one object that move by T·A, and 5 ground points.
+core::FramePair ego_pair() {
+  core::FramePair pair;
+  registration::RigidMotion ego, object;
+  ego.rotation = Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  ego.translation << -1.f, 0.1f, 0.f;
+  object.translation << 0.8f, 0.f, 0.f;
+  pair.pos1 = core::Points(75, 3);
+  for (Eigen::Index i = 0; i < 75; ++i) {
+    pair.pos1.row(i) << 0.3f * static_cast<float>(i % 17) - 2.f, 0.5f * static_cast<float>(i % 7), i >= 70 ? -1.7f : 0.1f * static_cast<float>(i % 5);
+  }
+  core::Points target = ego.apply(pair.pos1);
+  target.topRows(10) = ego.apply(object.apply(pair.pos1.topRows(10)));
+  pair.flow = target - pair.pos1;
+  pair.pos2 = target;
+  pair.labels["ground"] = std::vector<std::int32_t>(75, 0);
+  pair.labels["moving"] = std::vector<std::int32_t>(75, 0);
+  for (int i = 70; i < 75; ++i) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
+  for (int i = 0; i < 10; ++i) pair.labels["moving"][static_cast<std::size_t>(i)] = 1;
+  pair.labels2["ground"] = pair.labels["ground"];
+  return pair;
+}
+
+data::GroundRemovalOptions label_ground() {
+  data::GroundRemovalOptions g;
+  g.method = data::GroundRemoval::kLabels;
+  return g;
+}
+
+TEST(Baselines, OracleRigidIsExactOnStaticPointsAndLeavesObjectsAtTheEgoMotion) {
+  const core::FramePair pair = ego_pair();
+  const SceneResult r = evaluate_pair(pair, oracle_rigid_predictor(label_ground())(pair), {}, "s");
+  EXPECT_EQ(r.all.count, 70);
+  EXPECT_LT(r.statics.epe(), 1e-5);
+  EXPECT_NEAR(r.moving.epe(), 0.8, 1e-4);  // the object's own motion is all that is missed
+}
+
+TEST(Baselines, OracleTranslationIsTheScenesMeanFlow) {
+  const core::FramePair pair = ego_pair();
+  const infer::FlowPrediction p = oracle_translation_predictor(label_ground())(pair);
+  Eigen::RowVector3f mean = Eigen::RowVector3f::Zero();
+  for (int i = 0; i < 70; ++i) mean += pair.flow->row(i);
+  mean /= 70.f;
+  EXPECT_LT((p.flow.row(3) - mean).norm(), 1e-5f);
+  EXPECT_LT((p.flow.row(72) - mean).norm(), 1e-5f);  // ground points too (not scored)
+}
+
+TEST(Baselines, MeanFlowAveragesTheNonGroundFlowOfEveryFile) {
+  const fs::path dir = fs::temp_directory_path() / ("sceneflow_eval_mean_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  core::FramePair a = four_points(), b = four_points();
+  b.flow->col(0).setConstant(4.f);  // three non-ground points each: (3·1 + 3·4) / 6 = 2.5
+  io::write_kitti_sceneflow((dir / "a.npz").string(), a);
+  io::write_kitti_sceneflow((dir / "b.npz").string(), b);
+  const Eigen::Vector3f mean = mean_flow(list_pair_files(dir.string()), label_ground());
+  EXPECT_NEAR(mean.x(), 2.5f, 1e-6f);
+  EXPECT_NEAR(mean.y(), 0.f, 1e-6f);
+  const infer::FlowPrediction p = constant_flow_predictor(label_ground(), mean)(a);
+  EXPECT_NEAR(p.flow(1, 0), 2.5f, 1e-6f);
+  core::FramePair unlabeled = four_points();
+  unlabeled.flow.reset();
+  io::write_kitti_sceneflow((dir / "c.npz").string(), unlabeled);
+  EXPECT_THROW(mean_flow(list_pair_files(dir.string()), label_ground()), core::FileError);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -5,10 +5,12 @@
 #include <torch/csrc/autograd/grad_mode.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <random>
 
 #include "nn/small_model.hpp"
 #include "sceneflow/core/error.hpp"
+#include "support/rigid_motions.hpp"
 
 namespace sceneflow::infer {
 namespace {
@@ -159,6 +161,96 @@ TEST(PredictFlow, EmptyFrameAndBadProtocolAreErrors) {
   EXPECT_THROW(predict_flow(model, pair, InferenceOptions{}), core::Error);
   EXPECT_THROW(parse_protocol("windows"), core::ConfigError);
   EXPECT_EQ(parse_protocol("chunks-all"), Protocol::kChunksAll);
+}
+
+using test::yaw_motion;
+
+TEST(PredictFlow, EgoCompensationRunsTheNetworkOnTheCompensatedPairAndComposesItsResidual) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(256, 256, 6);
+  const RigidMotion ego = yaw_motion(0.05f, {0.9f, -0.1f, 0.02f});
+  pair.pos2 = ego.apply(pair.pos2);
+  pair.ego_motion = ego.matrix();
+  pair.labels["ground"].assign(256, 0);
+  pair.labels2["ground"].assign(256, 0);
+  for (int i = 0; i < 256; i += 8) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
+  InferenceOptions options;
+  options.protocol = Protocol::kChunksAll;
+  options.num_points = 128;
+  options.ground.method = data::GroundRemoval::kLabels;
+  options.ego.source = registration::EgoMotion::kPoses;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  ASSERT_TRUE(p.ego_motion.has_value());
+
+  // Reference: the same network on the pair compensated by hand, without ego motion, then T·(p + r) − p.
+  InferenceOptions plain = options;
+  plain.ego.source = registration::EgoMotion::kNone;
+  core::FramePair by_hand = pair;
+  by_hand.pos2 = ego.inverse().apply(pair.pos2);
+  const FlowPrediction residual = predict_flow(model, by_hand, plain);
+  for (Eigen::Index i = 0; i < 256; ++i) {
+    const Eigen::Vector3f p1 = pair.pos1.row(i).transpose();
+    const Eigen::Vector3f expected =
+        i % 8 == 0 ? Eigen::Vector3f(ego.rotation * p1 + ego.translation - p1)  // ground: ego flow only
+                   : Eigen::Vector3f(ego.rotation * (p1 + residual.flow.row(i).transpose()) + ego.translation - p1);
+    ASSERT_LT((p.flow.row(i).transpose() - expected).norm(), 1e-4f) << "point " << i;
+  }
+  // Without poses in the pair, `poses` is an error and `icp` estimates them.
+  core::FramePair no_poses = pair;
+  no_poses.ego_motion.reset();
+  EXPECT_THROW(predict_flow(model, no_poses, options), core::Error);
+}
+
+TEST(PredictFlow, PatchesGiveEveryPointTheFlowOfItsNearestSeedsPatch) {
+  nn::FlowNet3D model = small_model();
+  const core::FramePair pair = moved_pair(500, 450, 7);
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 128;
+  options.batch_size = 3;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  for (auto v : p.predicted) EXPECT_EQ(v, 1);
+  EXPECT_TRUE(p.flow.allFinite());
+  // Reference for the first seed (FPS starts at point 0 of the centred, ground-free cloud): its patch run
+  // directly, centred on its own mean; point 0 is its seed, so it takes this patch's flow.
+  const data::Indices idx1 = data::nearest_indices(pair.pos1, pair.pos1.row(0).transpose(), 128);
+  const data::Indices idx2 = data::nearest_indices(pair.pos2, pair.pos1.row(0).transpose(), 128);
+  core::Points a = core::select_rows(pair.pos1, idx1), b = core::select_rows(pair.pos2, idx2);
+  const Eigen::RowVector3f mean = a.colwise().mean();
+  a.rowwise() -= mean;
+  b.rowwise() -= mean;
+  at::NoGradGuard no_grad;
+  const at::Tensor direct = model->forward(at::from_blob(a.data(), {1, 128, 3}, at::kFloat).clone(),
+                                           at::from_blob(b.data(), {1, 128, 3}, at::kFloat).clone())[0];
+  const auto row0 = std::find(idx1.begin(), idx1.end(), 0) - idx1.begin();
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p.flow(0, c), direct[row0][c].item<float>(), 1e-4f);
+  EXPECT_EQ(parse_protocol("patches"), Protocol::kPatches);
+}
+
+TEST(PredictFlow, PointsOutsideTheNetworksRangeGetTheEgoFlow) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(300, 300, 8);
+  for (Eigen::Index i = 0; i < 300; i += 3) pair.pos1.row(i) *= 10.f;  // out to 40 m
+  const RigidMotion ego = yaw_motion(0.02f, {0.5f, 0.f, 0.f});
+  pair.pos2 = ego.apply(pair.pos2);
+  pair.ego_motion = ego.matrix();
+  InferenceOptions options;
+  options.num_points = 64;
+  options.ego.source = registration::EgoMotion::kPoses;
+  options.max_range_m = 6.0;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  std::int64_t far = 0;
+  for (Eigen::Index i = 0; i < 300; ++i) {
+    EXPECT_EQ(p.predicted[static_cast<std::size_t>(i)], 1);
+    EXPECT_EQ(p.ground[static_cast<std::size_t>(i)], 0);
+    if (pair.pos1.row(i).head<2>().norm() <= 6.f) continue;
+    ++far;
+    const Eigen::Vector3f q = pair.pos1.row(i).transpose();
+    ASSERT_LT((p.flow.row(i).transpose() - (ego.rotation * q + ego.translation - q)).norm(), 1e-5f) << i;
+  }
+  EXPECT_GT(far, 50);
+  options.max_range_m = 0.01;
+  EXPECT_THROW(predict_flow(model, pair, options), core::Error);
 }
 
 }  // namespace

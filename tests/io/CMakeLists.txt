@@ -10,6 +10,7 @@ sceneflow_add_test_suite(test_io
     pair_file_test.cpp
     pcd_test.cpp
     ply_test.cpp
+    poses_test.cpp
     raw_sweeps_test.cpp
     scene_flow_npz_test.cpp
     sequence_test.cpp

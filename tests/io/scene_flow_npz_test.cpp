@@ -269,3 +269,54 @@ TEST(KittiSceneFlow, WriterRejectsInconsistentPairs) {
 
 }  // namespace
 }  // namespace sceneflow::io
+
+namespace sceneflow::io {
+namespace {
+
+Eigen::Matrix4d yawed_motion(double yaw, double x) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m(0, 0) = std::cos(yaw);
+  m(0, 1) = -std::sin(yaw);
+  m(1, 0) = std::sin(yaw);
+  m(1, 1) = std::cos(yaw);
+  m(0, 3) = x;
+  return m;
+}
+
+TEST(KittiSceneFlow, RoundTripsTheEgoMotionAndTimeStepInDoublePrecision) {
+  testing::TempDir dir;
+  core::FramePair pair = labeled_pair(30, 40);
+  pair.ego_motion = yawed_motion(0.0123456789, 1.000000123);
+  pair.dt = 0.05;
+  write_kitti_sceneflow(dir.file("p.npz"), pair);
+  const NpzArchive archive = read_npz(dir.file("p.npz"));
+  EXPECT_EQ(archive.at("ego_motion").shape, (std::vector<std::int64_t>{4, 4}));
+  EXPECT_EQ(archive.at("ego_motion").dtype, DType::kFloat64);
+  EXPECT_TRUE(archive.at("dt").shape.empty());
+  const core::FramePair back = read_kitti_sceneflow(dir.file("p.npz"));
+  ASSERT_TRUE(back.ego_motion.has_value());
+  EXPECT_EQ(*back.ego_motion, *pair.ego_motion);  // bit-exact: stored as float64
+  ASSERT_TRUE(back.dt.has_value());
+  EXPECT_EQ(*back.dt, 0.05);
+  expect_same_pair(pair, back);
+}
+
+TEST(KittiSceneFlow, RejectsAnEgoMotionThatIsNotRigid) {
+  testing::TempDir dir;
+  NpzArchive archive = kitti_sceneflow_to_npz(labeled_pair(5, 5), dir.file("bad.npz"));
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> scaled = 2 * Eigen::Matrix4d::Identity();
+  scaled(3, 3) = 1;
+  archive["ego_motion"] = NpyArray::from_vector(std::vector<double>(scaled.data(), scaled.data() + 16), {4, 4});
+  write_npz(dir.file("bad.npz"), archive);
+  EXPECT_THROW(read_kitti_sceneflow(dir.file("bad.npz")), core::FileError);
+  archive["ego_motion"] = NpyArray::from_vector(std::vector<double>(9, 0.0), {3, 3});
+  write_npz(dir.file("bad.npz"), archive);
+  EXPECT_THROW(read_kitti_sceneflow(dir.file("bad.npz")), core::FileError);
+  archive.erase("ego_motion");
+  archive["dt"] = NpyArray::from_vector(std::vector<double>{-1.0}, {});
+  write_npz(dir.file("bad.npz"), archive);
+  EXPECT_THROW(read_kitti_sceneflow(dir.file("bad.npz")), core::FileError);
+}
+
+}  // namespace
+}  // namespace sceneflow::io

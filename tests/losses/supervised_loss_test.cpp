@@ -51,5 +51,25 @@ TEST(SupervisedLoss, RejectsMismatchedShapesNamingTheArgument) {
   EXPECT_NE(bad_mask.find("mask: expected shape [B,N]"), std::string::npos) << bad_mask;
 }
 
+TEST(EpeLoss, IsTheMeanEndPointError) {
+  // Errors (1,2,2) and (0,0,1): norms 3 and 1 -> mean 2 (the squared form would give 5).
+  const at::Tensor predicted = at::tensor({1.f, 2.f, 2.f, 0.f, 0.f, 1.f}).view({1, 2, 3});
+  EXPECT_NEAR(epe_loss(predicted, at::zeros({1, 2, 3})).item<float>(), 2.f, 1e-6f);
+  const at::Tensor mask = at::tensor({0, 1}, at::kInt).view({1, 2});
+  EXPECT_NEAR(epe_loss(predicted, at::zeros({1, 2, 3}), mask).item<float>(), 1.f, 1e-6f);
+  EXPECT_FLOAT_EQ(epe_loss(predicted, at::zeros({1, 2, 3}), at::zeros({1, 2})).item<float>(), 0.f);
+}
+
+TEST(EpeLoss, GradientMatchesCentralDifferencesAndIsFiniteAtAnExactMatch) {
+  const at::Tensor truth = test::uniform_features(2, 5, 3, 3, at::kDouble);
+  const auto result = test::numeric_gradcheck([&](const at::Tensor& p) { return epe_loss(p, truth); },
+                                              test::uniform_features(2, 5, 3, 4, at::kDouble));
+  EXPECT_LT(result.max_abs_error, 1e-7);
+  EXPECT_GT(result.max_abs_grad, 1e-3);
+  const at::Tensor exact = truth.clone().requires_grad_(true);
+  epe_loss(exact, truth).backward();
+  EXPECT_TRUE(at::isfinite(exact.grad()).all().item<bool>());
+}
+
 }  // namespace
 }  // namespace sceneflow::losses

@@ -13,6 +13,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/flyingthings_npz.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/raw_sweeps.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
 #include "sceneflow/io/sequence.hpp"
@@ -41,6 +42,7 @@ DatasetSpec small_spec(DatasetPreset preset, std::int64_t train, std::int64_t ev
   s.train = train;
   s.eval = eval;
   s.sweeps = 3;
+  s.test = 0;
   s.seed = 11;
   return s;
 }
@@ -179,6 +181,53 @@ TEST(Dataset, NuscenesLikeSceneIsTheFirstPairOfItsSequence) {
   EXPECT_EQ(scene.pos2, seq.pairs[0].pos2);
   EXPECT_EQ(*scene.flow, *seq.pairs[0].flow);
   EXPECT_EQ(seq.pairs[1].pos1, seq.pairs[0].pos2);  // consecutive pairs share a sweep
+}
+
+// The static points of a pair move exactly with its stored ego motion: T·p − p (T from the sensor poses) is
+// the simulator's own per-object flow wherever the object does not move.
+void expect_static_flow_is_ego_flow(const core::FramePair& pair) {
+  ASSERT_TRUE(pair.ego_motion.has_value());
+  const Eigen::Matrix4d t = *pair.ego_motion;
+  const std::vector<std::int32_t>& moving = pair.labels.at("moving");
+  std::int64_t checked = 0;
+  for (Eigen::Index i = 0; i < pair.pos1.rows(); ++i) {
+    if (moving[static_cast<std::size_t>(i)] != 0) continue;
+    const Eigen::Vector3d p = pair.pos1.row(i).transpose().cast<double>();
+    const Eigen::Vector3d ego = t.topLeftCorner<3, 3>() * p + t.topRightCorner<3, 1>() - p;
+    ASSERT_LT((ego - pair.flow->row(i).transpose().cast<double>()).norm(), 1e-4) << "point " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(Dataset, KittiLikePairsCarryTheirEgoMotionAndTimeStep) {
+  const DatasetSpec spec = small_spec(DatasetPreset::kKittiLike, 2, 1);
+  const core::FramePair pair = make_scene(spec, "train", 0);
+  expect_static_flow_is_ego_flow(pair);
+  ASSERT_TRUE(pair.dt.has_value());
+  EXPECT_DOUBLE_EQ(*pair.dt, spec.dt);
+  // The ego vehicle drives forward: frame-1 points move backwards in frame 2.
+  EXPECT_LT((*pair.ego_motion)(0, 3), 0.0);
+}
+
+TEST(Dataset, NuscenesLikeTestSplitAndPosesFileMatchTheGroundTruth) {
+  TempDir dir;
+  DatasetSpec spec = small_spec(DatasetPreset::kNuscenesLike, 1, 1);
+  spec.test = 1;
+  EXPECT_EQ(spec.splits(), (std::vector<std::string>{"train", "val", "test"}));
+  write_dataset(spec, dir.path().string());
+  const fs::path seq = dir.path() / "test" / "seq_0000";
+  const std::vector<Eigen::Matrix4d> poses = io::read_poses((seq / "poses.txt").string());
+  ASSERT_EQ(poses.size(), 3u);
+  for (std::int64_t k = 0; k + 1 < 3; ++k) {
+    const core::FramePair gt = io::read_kitti_sceneflow((seq / "ground_truth" / fmt_index(k)).string());
+    ASSERT_TRUE(gt.ego_motion.has_value());
+    EXPECT_LT((io::relative_motion(poses[static_cast<std::size_t>(k)], poses[static_cast<std::size_t>(k + 1)]) -
+               *gt.ego_motion).cwiseAbs().maxCoeff(), 1e-9);
+    expect_static_flow_is_ego_flow(gt);
+  }
+  // Test sequences are other scenes than the validation ones.
+  EXPECT_NE(make_scene(spec, "test", 0).pos1, make_scene(spec, "val", 0).pos1);
 }
 
 TEST(Dataset, OutputPathThatIsAFileIsAFileError) {

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "train_fixtures.hpp"
 
 namespace sceneflow::train {
@@ -119,6 +122,93 @@ TEST(PairDataset, ForwardCropKeepsEachFramesViewWithItsLabels) {
   for (Eigen::Index i = 0; i < 30; ++i) pair.pos1(i, 0) = -1.0f;
   EXPECT_EQ(error_of([&] { crop_for_training(pair, 90.0, "x.npz"); }),
             "x.npz: no points left in the forward field of view (data.crop_fov_deg)");
+}
+
+}  // namespace
+}  // namespace sceneflow::train
+
+namespace sceneflow::train {
+namespace {
+
+DataSource simulated_source(std::int64_t scenes, bool labels) {
+  DataSource s;
+  s.kind = SourceKind::kSimulate;
+  s.preset = "kitti-like";
+  s.sim_seed = 3;
+  s.scenes = scenes;
+  s.labels = labels;
+  s.path = "simulate:kitti-like";
+  // A small sensor keeps each simulated pair well under a second.
+  s.sim = {{"world",
+            {{"extent_ahead_m", 60}, {"extent_behind_m", 40}, {"extent_side_m", 30},
+             {"populated_ahead_m", 40}, {"populated_behind_m", 20}}},
+           {"sensor", {{"beams", 12}, {"azimuth_step_deg", 1.5}, {"max_range_m", 50}}}};
+  return s;
+}
+
+TEST(PairDataset, SimulatedSourceMakesTheSimulatorsScenesOnDemand) {
+  const PairDataset d = PairDataset::open({simulated_source(50, true)}, true, "data.train");
+  ASSERT_EQ(d.size(), 50);
+  EXPECT_TRUE(d.simulated(7));
+  EXPECT_NE(d.describe(7).find("scene 7"), std::string::npos);
+  const core::FramePair pair = d.read(7, false);
+  // Exactly scene 7 of the train split of that preset and seed, as `simulate` would write it.
+  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
+  spec.apply_json(simulated_source(50, true).sim);
+  spec.seed = 3;
+  spec.train = 50;
+  const core::FramePair reference = sim::make_scene(spec, "train", 7);
+  EXPECT_EQ(pair.pos1, reference.pos1);
+  EXPECT_EQ(*pair.flow, *reference.flow);
+  EXPECT_NE(d.read(8, false).pos1.rows(), 0);
+  // Unlabeled use drops the flow as for files.
+  const PairDataset u = PairDataset::open({simulated_source(50, true)}, false, "data.train");
+  EXPECT_FALSE(u.read(7, false).flow.has_value());
+  EXPECT_TRUE(u.read(7, false).ego_motion.has_value());  // poses are no labels
+  // Held-out splits keep the simulator behind their entries.
+  const auto [train, val] = d.split(0.1, 1);
+  EXPECT_EQ(train.size() + val.size(), 50);
+  EXPECT_NO_THROW(val.read(0, false));
+}
+
+TEST(PairDataset, PosesCompensationLeavesStaticPointsWithZeroResidual) {
+  const PairDataset d = PairDataset::open({simulated_source(5, true)}, true, "data.train");
+  const core::FramePair pair = d.read(1, false);
+  const core::FramePair c = compensate_for_training(pair, registration::EgoMotion::kPoses, d.describe(1));
+  const std::vector<std::int32_t>& moving = pair.labels.at("moving");
+  float worst = 0;
+  for (Eigen::Index i = 0; i < c.pos1.rows(); ++i) {
+    if (moving[static_cast<std::size_t>(i)] == 0) worst = std::max(worst, c.flow->row(i).norm());
+  }
+  EXPECT_LT(worst, 1e-4f);
+  EXPECT_GT(pair.flow->rowwise().norm().mean(), 0.2f);  // the raw flow is the ego motion's
+  // ICP compensates from the points alone: the frame-2 cloud is moved by the motion ICP found, not the poses.
+  const core::FramePair icp = compensate_for_training(pair, registration::EgoMotion::kIcp, d.describe(1));
+  const registration::RigidMotion found = registration::icp_rigid_motion(pair.pos1, pair.pos2);
+  EXPECT_LT((icp.pos2 - found.inverse().apply(pair.pos2)).cwiseAbs().maxCoeff(), 1e-4f);
+
+  core::FramePair no_poses = pair;
+  no_poses.ego_motion.reset();
+  const std::string message = error_of([&] { compensate_for_training(no_poses, registration::EgoMotion::kPoses, "f.npz"); });
+  EXPECT_NE(message.find("f.npz"), std::string::npos) << message;
+  EXPECT_NE(message.find("data.ego_motion"), std::string::npos) << message;
+}
+
+TEST(PairDataset, SequencePairsTakeTheirEgoMotionFromPosesTxt) {
+  const test::TempDir dir("seqposes");
+  test::write_sequences(dir.path() / "s", 1, 3, 70, 2, false);
+  std::vector<Eigen::Matrix4d> poses(3, Eigen::Matrix4d::Identity());
+  for (int k = 0; k < 3; ++k) poses[static_cast<std::size_t>(k)](0, 3) = 0.5 * k;
+  io::write_poses(dir.str("s/seq_0000/poses.txt"), poses);
+  const PairDataset d = PairDataset::open({{dir.str("s")}}, false, "data.train");
+  ASSERT_EQ(d.size(), 2);
+  const core::FramePair pair = d.read(1, false);
+  ASSERT_TRUE(pair.ego_motion.has_value());
+  EXPECT_NEAR((*pair.ego_motion)(0, 3), -0.5, 1e-12);  // the sensor moved 0.5 m forward
+  poses.pop_back();
+  io::write_poses(dir.str("s/seq_0000/poses.txt"), poses);
+  const std::string message = error_of([&] { PairDataset::open({{dir.str("s")}}, false, "data.train"); });
+  EXPECT_NE(message.find("poses.txt"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -116,3 +116,56 @@ TEST(TrainConfig, RefusesATestSplitForValidation) {
 
 }  // namespace
 }  // namespace sceneflow::train
+
+namespace sceneflow::train {
+namespace {
+
+TEST(TrainConfig, ReadsSimulatedSourcesEgoMotionLossFormAndZeroHead) {
+  json j = {{"data",
+             {{"train", json::array({{{"kind", "simulate"},
+                                      {"preset", "kitti-like"},
+                                      {"seed", 5},
+                                      {"scenes", 1000},
+                                      {"sim", {{"dt", 0.1}}}}})},
+              {"ego_motion", "poses"},
+              {"sampling", "patch"}}},
+            {"init", {{"zero_head", true}}},
+            {"objective", {{"type", "supervised"}, {"supervised_loss", "epe"}}}};
+  const TrainConfig c = train_config_from_json(j);
+  ASSERT_EQ(c.data.train.size(), 1u);
+  EXPECT_EQ(c.data.train[0].kind, SourceKind::kSimulate);
+  EXPECT_EQ(c.data.train[0].preset, "kitti-like");
+  EXPECT_EQ(c.data.train[0].sim_seed, 5u);
+  EXPECT_EQ(c.data.train[0].scenes, 1000);
+  EXPECT_EQ(c.data.ego_motion, registration::EgoMotion::kPoses);
+  EXPECT_EQ(c.data.sampling, PointSampling::kPatch);
+  EXPECT_TRUE(c.init.zero_head);
+  EXPECT_EQ(c.objective.supervised_loss, SupervisedLoss::kEpe);
+  const json once = train_config_to_json(c);
+  EXPECT_EQ(train_config_to_json(train_config_from_json(once)), once);
+}
+
+TEST(TrainConfig, BadSimulatedSourcesAndEgoMotionNameTheKey) {
+  const auto key_of = [](json j) {
+    try {
+      train_config_from_json(j);
+    } catch (const core::ConfigError& e) {
+      return e.key();
+    }
+    return std::string("<no error>");
+  };
+  EXPECT_EQ(key_of({{"data", {{"train", json::array({{{"kind", "simulate"}}})}}}}), "data.train[0].preset");
+  EXPECT_EQ(key_of({{"data", {{"train", json::array({{{"kind", "simulate"}, {"preset", "kitti-like"}, {"scenes", 0}}})}}}}),
+            "data.train[0].scenes");
+  EXPECT_EQ(key_of({{"data", {{"train", "/x"}, {"ego_motion", "gps"}}}}), "data.ego_motion");
+  EXPECT_EQ(key_of({{"data", {{"train", "/x"}}}, {"objective", {{"supervised_loss", "l1"}}}}),
+            "objective.supervised_loss");
+  EXPECT_EQ(key_of({{"data", {{"train", "/x"}}}, {"init", {{"zero", true}}}}), "init.zero");
+  EXPECT_EQ(key_of({{"data",
+                     {{"train", "/x"},
+                      {"val", json::array({{{"kind", "simulate"}, {"preset", "kitti-like"}, {"split", "test"}}})}}}}),
+            "data.val[0].split");
+}
+
+}  // namespace
+}  // namespace sceneflow::train

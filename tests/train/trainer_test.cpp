@@ -184,6 +184,7 @@ TEST(Trainer, SupervisedValidationReportsTheMetricsOnLabeledScenes) {
   ASSERT_EQ(val.size(), 1u);
   EXPECT_EQ(val[0].at("metric"), "epe");
   EXPECT_GT(val[0].at("epe").get<double>(), 0.0);
+  EXPECT_GT(val[0].at("zero_epe").get<double>(), 0.0);  // the validation flow is not zero
   EXPECT_EQ(val[0].at("value"), val[0].at("epe"));
 }
 

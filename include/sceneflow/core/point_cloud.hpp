@@ -37,6 +37,12 @@ struct FramePair {
   std::map<std::string, std::vector<std::int32_t>> labels;
   /// Per-point labels of frame 2, each of length N2 (e.g. "ground").
   std::map<std::string, std::vector<std::int32_t>> labels2;
+  /// The ego motion T as a 4x4 homogeneous matrix, when the sensor poses are known: T maps frame-1 sensor
+  /// coordinates to frame-2 sensor coordinates (T = pose2⁻¹·pose1 for world-from-sensor poses), so that a
+  /// static point p of frame 1 is at T·p in frame 2.
+  std::optional<Eigen::Matrix4d> ego_motion;
+  /// Seconds between the two sweeps, when known.
+  std::optional<double> dt;
 };
 
 /// Keeps the rows of `points` selected by `indices`, in that order.

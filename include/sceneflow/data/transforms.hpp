@@ -70,6 +70,11 @@ Indices random_subsample(std::int64_t size, std::int64_t n, std::mt19937_64& rng
 /// Throws core::Error when the cloud is empty and n > 0.
 Indices farthest_point_subsample(const Points& points, std::int64_t n, std::int64_t start = 0);
 
+/// The n points nearest to `centre` (Euclidean, ties: lower index), in index order: a local patch at the
+/// cloud's own density. When n >= size every index once, then repeated cyclically up to n.
+/// Throws core::Error when the cloud is empty and n > 0.
+Indices nearest_indices(const Points& points, const Eigen::Vector3f& centre, std::int64_t n);
+
 /// Mean of the points (zero for an empty cloud).
 Eigen::Vector3f centroid(const Points& points);
 

@@ -11,11 +11,11 @@
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/core/progress.hpp"
-#include "sceneflow/eval/icp.hpp"
 #include "sceneflow/eval/moving_points.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
+#include "sceneflow/registration/icp.hpp"
 
 namespace sceneflow::eval {
 
@@ -28,7 +28,20 @@ Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options);
 Predictor zero_flow_predictor(data::GroundRemovalOptions ground);
 /// The rigid motion of point-to-point ICP from the non-ground pos1 onto the non-ground pos2, applied to
 /// every point.
-Predictor icp_predictor(data::GroundRemovalOptions ground, IcpOptions icp = {});
+Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp = {});
+
+/// One constant flow for every point (the "mean-flow" reference: a training split's mean flow).
+Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow);
+/// The mean ground-truth flow over the non-ground points of the pair files (point-weighted over all of
+/// them). Throws core::FileError naming a file without flow or with no non-ground point.
+Eigen::Vector3f mean_flow(const std::vector<std::string>& files, const data::GroundRemovalOptions& ground);
+/// Uses labels: each scene's own mean ground-truth flow over its non-ground points, for every point (the
+/// best single translation per scene).
+Predictor oracle_translation_predictor(data::GroundRemovalOptions ground);
+/// Uses labels: the rigid motion fitted (least squares) to the ground-truth flow of the scene's static
+/// non-ground points (label "moving" = 0, else the ego-residual rule of moving_points), for every point: the
+/// exact ego motion, with moving objects left at it.
+Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving_threshold = 0.05f);
 
 /// Metrics of one subset of points.
 struct SubsetSummary {

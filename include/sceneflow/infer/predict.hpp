@@ -4,12 +4,15 @@
 /// consecutive index windows.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
+#include "sceneflow/registration/rigid_motion.hpp"
 
 namespace sceneflow::infer {
 
@@ -25,9 +28,14 @@ enum class Protocol {
   /// As kChunks, plus one last window aligned to the end of each cloud, so that
   /// every frame-1 point gets a flow (points in two windows keep the first).
   kChunksAll,
+  /// Local patches at the sweep's own density (for models trained with `sampling: patch`): seeds by
+  /// farthest-point sampling of frame 1 (2·N1/N of them), each patch the num_points frame-1 and frame-2
+  /// points nearest its seed, centred on its frame-1 mean; a point takes the flow of the patch whose seed is
+  /// nearest, and a point in no patch the interpolated flow of its three nearest predicted points.
+  kPatches,
 };
 
-/// Parses "interpolate", "chunks", "chunks-all"; throws core::ConfigError naming `key`.
+/// Parses "interpolate", "chunks", "chunks-all", "patches"; throws core::ConfigError naming `key`.
 Protocol parse_protocol(const std::string& text, const std::string& key = "protocol");
 std::string to_string(Protocol protocol);
 
@@ -56,6 +64,15 @@ struct InferenceOptions {
   std::uint64_t seed = 0;          ///< random sampling and padding
   data::GroundRemovalOptions ground = no_ground_removal();
   GroundFlow ground_flow = GroundFlow::kRigid;
+  /// Ego-motion compensation before the network (registration/ego_motion.hpp): with a source other than none,
+  /// the network sees frame 2 mapped into frame 1 and predicts the residual, the output is the full flow, and
+  /// the ground points get the ego flow T·p − p.
+  registration::EgoMotionOptions ego;
+  /// The network's domain, as its training data was cropped: non-ground frame-1 and frame-2 points within
+  /// this horizontal range (m; 0: any) and within ±fov_deg/2 of +x (360: all around) are fed to it; the other
+  /// non-ground points get what the ground gets (the ego flow when compensated).
+  double max_range_m = 0.0;
+  double fov_deg = 360.0;
   std::string device = "cpu";
 };
 
@@ -64,21 +81,20 @@ struct FlowPrediction {
   core::Points flow;                  ///< [N1,3]; zero where not predicted
   std::vector<std::uint8_t> predicted;  ///< [N1] 1 where the network (or the ground rule) gave a flow
   std::vector<std::uint8_t> ground;     ///< [N1] 1 for points removed as ground before inference
+  /// The ego motion T the network's input was compensated by (absent without compensation).
+  std::optional<registration::RigidMotion> ego_motion;
 };
 
 /// Runs `model` (switched to eval mode, no gradients) on the pair. Both
 /// frames are centred on the mean of the (non-ground) frame-1 points, as the
-/// authors' loaders do. Throws core::Error on an empty frame.
+/// authors' loaders do; with options.ego, frame 2 is first compensated by the
+/// ego motion and the residual the network predicts is composed with it.
+/// Throws core::Error on an empty frame, or when ego motion `poses` is asked
+/// for and the pair has none.
 FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options);
 
-/// Least-squares rigid motion (Kabsch) taking `from` onto `to`, both [N,3]:
-/// returns R (3x3) and t with to ≈ R from + t. N >= 3 and not collinear for a
-/// unique answer; fewer points give the pure translation of their means.
-struct RigidMotion {
-  Eigen::Matrix3f rotation = Eigen::Matrix3f::Identity();
-  Eigen::Vector3f translation = Eigen::Vector3f::Zero();
-  core::Points apply(const core::Points& points) const;
-};
-RigidMotion fit_rigid_motion(const core::Points& from, const core::Points& to);
+/// The rigid motion type and its fit live in registration; kept here under their old names.
+using registration::fit_rigid_motion;
+using registration::RigidMotion;
 
 }  // namespace sceneflow::infer

@@ -11,4 +11,9 @@ namespace sceneflow::losses {
 /// Returns a scalar tensor, differentiable w.r.t. `predicted`. Shape errors are c10::Error naming the argument.
 at::Tensor supervised_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask = {});
 
+/// The end-point-error form: mean over points of ||d*_i − d̂_i|| (the EPE3D metric itself, a robust norm
+/// whose optimum is a median rather than a mean). The norm is taken as sqrt(||·||² + 1e-12) so that its
+/// gradient stays finite at an exact match. Same arguments and mask rule as supervised_loss.
+at::Tensor epe_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask = {});
+
 }  // namespace sceneflow::losses

@@ -11,7 +11,9 @@
 ///                (nuScenes LIDAR_TOP: x y z intensity ring; hdl32, 20 Hz, 360 deg)
 ///                and OUT/<split>/seq_0000/ground_truth/000000.npz for the pair
 ///                (sweep k, sweep k+1) in the KITTI layout, never needed for training.
-///                Splits "train" and "val".
+///                Splits "train", "val" (model selection) and, with test > 0, "test".
+///                Each sequence folder also holds poses.txt (io/poses.hpp: world-from-sensor pose per
+///                sweep), and every pair file its ego motion and dt (scene_flow_npz.hpp).
 /// flying:        OUT/manifest.json, OUT/train/000000.npz ..., OUT/val/000000.npz ...
 ///                (FlowNet3D FlyingThings3D layout)
 /// The manifest (written last) records version, preset, seed, the full
@@ -44,6 +46,7 @@ struct DatasetSpec {
   std::uint64_t seed = 0;
   std::int64_t train = 100;   ///< scenes (sequences for nuscenes-like) in "train"
   std::int64_t eval = 50;     ///< scenes (sequences) in "test" (kitti-like) or "val"
+  std::int64_t test = 0;      ///< nuscenes-like: held-out labeled sequences in "test" (none: no test split)
   std::int64_t sweeps = 20;   ///< nuscenes-like: sweeps per sequence (>= 2)
   double dt = 0.1;            ///< seconds between the two sweeps of a pair
   double crop_fov_deg = 90.0; ///< kitti-like: horizontal field of view kept (360: none)
@@ -52,7 +55,7 @@ struct DatasetSpec {
   FlyingConfig flying;
 
   /// The preset's defaults: kitti-like 100/50 scenes, hdl64, dt 0.1, 90 deg;
-  /// nuscenes-like 140/30 sequences of 20 sweeps, hdl32, dt 0.05, 360 deg;
+  /// nuscenes-like 140/30/30 train/val/test sequences of 20 sweeps, hdl32, dt 0.05, 360 deg;
   /// flying 2000/200 pairs.
   static DatasetSpec defaults(DatasetPreset preset);
   /// Overrides from a JSON object with optional keys "seed", "train", "test"
@@ -66,7 +69,7 @@ struct DatasetSpec {
 
   /// "test" for kitti-like, "val" otherwise.
   std::string eval_split() const;
-  /// {"train", eval_split()}.
+  /// {"train", eval_split()}, plus "test" for nuscenes-like with test > 0.
   std::vector<std::string> splits() const;
   /// Number of scenes (sequences) in `split`; throws core::ConfigError for an unknown split.
   std::int64_t split_size(const std::string& split) const;
@@ -84,6 +87,7 @@ core::FramePair make_scene(const DatasetSpec& spec, const std::string& split, st
 /// "intensity", "ring") and the sweeps-1 labeled pairs (k, k+1).
 struct SimulatedSequence {
   std::vector<core::PointCloud> sweeps;
+  std::vector<Eigen::Matrix4d> poses;  ///< world-from-sensor pose of each sweep
   std::vector<core::FramePair> pairs;
 };
 SimulatedSequence make_sequence(const DatasetSpec& spec, const std::string& split, std::int64_t index);

@@ -3,16 +3,25 @@
 /// read on demand with their labels kept only where the objective may use them.
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/sim/dataset.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/train/train_config.hpp"
 
 namespace sceneflow::train {
 
-/// One pair on disk: a pair file, or two sweeps of a sequence.
+/// The simulator behind a `simulate` data source.
+struct SimulatedSource {
+  sim::DatasetSpec spec;
+  std::string split;
+};
+
+/// One pair: a pair file, two sweeps of a sequence, or a scene the simulator makes on demand.
 struct PairEntry {
   std::string file;    ///< pair file (.npz), or the first sweep
   std::string second;  ///< the second sweep; empty for a pair file
@@ -21,6 +30,12 @@ struct PairEntry {
   bool labeled = false;
   std::int64_t source = 0;  ///< index into the config's source list
   std::int64_t group = 0;   ///< scene group (a pair file, or a whole sequence) for held-out splits
+  /// Sequence pairs with a poses.txt beside the sweeps: the ego motion between the two sweeps.
+  std::optional<Eigen::Matrix4d> ego_motion;
+  /// Simulated pairs: the simulator settings and split (shared by the source's entries) and the scene index
+  /// within that split; null for files on disk.
+  std::shared_ptr<const SimulatedSource> simulated;
+  std::int64_t scene = -1;
 };
 
 class PairDataset {
@@ -53,6 +68,9 @@ class PairDataset {
   /// Appends the entries of `other` (source indices kept).
   void append(const PairDataset& other);
 
+  /// Whether pair i is made by the simulator on demand (and so is not worth caching).
+  bool simulated(std::int64_t i) const { return entry(i).simulated != nullptr; }
+
  private:
   std::vector<PairEntry> entries_;
 };
@@ -64,5 +82,10 @@ core::FramePair crop_for_training(const core::FramePair& pair, double fov_deg, c
 
 core::FramePair remove_ground_for_training(const core::FramePair& pair, const data::GroundRemovalOptions& options,
                                            const std::string& name);
+
+/// Ego-motion compensation for training (data.ego_motion): frame 2 mapped into frame 1, flow replaced by the
+/// residual; `pair` is already free of ground. Errors (no poses for `poses`) name `name`.
+core::FramePair compensate_for_training(const core::FramePair& pair, registration::EgoMotion source,
+                                        const std::string& name);
 
 }  // namespace sceneflow::train

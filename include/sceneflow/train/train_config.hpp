@@ -5,11 +5,14 @@
 ///   {
 ///     "seed": 0,
 ///     "data": {"train": [{"path": "...", "kind": "auto", "labels": true, "stride": 1}], "val": [...],
+///              (or {"kind": "simulate", "preset": "kitti-like", "seed": 1, "scenes": 100000, "split": "train",
+///               "sim": {...}, "labels": true} for pairs simulated on demand), "ego_motion": "none",
 ///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
 ///              "window_start": "random", "window_pairing": "same", "ground": "labels", "height_threshold": -1.4,
 ///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
-///     "objective": {"type": "self_supervised", "w_nn": 1, "w_cycle": 1, "lambda": 0.5, "flip_prob": 0.5,
+///     "init": {"zero_head": false},
+///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1, "lambda": 0.5, "flip_prob": 0.5,
 ///                   "w_supervised": 1},
 ///     "optim": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0, "grad_clip": 0,
 ///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0},
@@ -26,6 +29,7 @@
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/losses/self_supervised_loss.hpp"
 #include "sceneflow/nn/flownet3d_options.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::train {
 
@@ -34,6 +38,9 @@ enum class SourceKind {
   kAuto,       ///< pair files when the folder has .npz files, sequences otherwise
   kPairs,      ///< a folder of .npz pair files (KITTI or FlyingThings layout), labeled or not
   kSequences,  ///< a folder of sweeps, or a folder of sequence folders (each a sweep folder or with sweeps/)
+  /// Pairs made by the simulator on demand (sim/dataset.hpp), never stored: scene i of `split` of the preset
+  /// under `seed`, so a long run sees fresh pairs instead of repeating a small folder.
+  kSimulate,
 };
 SourceKind parse_source_kind(const std::string& text, const std::string& key);
 std::string to_string(SourceKind kind);
@@ -46,6 +53,14 @@ struct DataSource {
   /// self-supervised objective) the flow is dropped as the pair is read and never reaches training.
   bool labels = true;
   std::int64_t stride = 1;  ///< sequences: pairs (t, t + stride)
+  /// kSimulate: the dataset preset ("kitti-like", "nuscenes-like", "flying"), its seed, the number of
+  /// scenes drawn from (each a new pair), the split they come from, and overrides of the preset's settings
+  /// (the `simulate --config` keys: "world", "sensor", "dt", "crop_fov_deg", ...).
+  std::string preset;
+  std::uint64_t sim_seed = 0;
+  std::int64_t scenes = 100000;
+  std::string split = "train";
+  nlohmann::json sim = nlohmann::json::object();
 };
 
 /// How the N points per frame the network sees are chosen.
@@ -55,6 +70,9 @@ enum class PointSampling {
   kWindow,
   kRandom,         ///< independent uniform subsets of each whole frame (matches full-resolution scoring)
   kFarthestPoint,  ///< farthest-point subsets of each whole frame, from a random start
+  /// A local patch at the sweep's own density: the N frame-1 points nearest a random frame-1 point and the N
+  /// frame-2 points nearest the same place, centred on the frame-1 patch (matches `--protocol patches`).
+  kPatch,
 };
 PointSampling parse_point_sampling(const std::string& text, const std::string& key);
 std::string to_string(PointSampling sampling);
@@ -93,6 +111,9 @@ struct DataConfig {
   /// Keep only points within ±crop_fov_deg/2 of the sensor's +x axis in each frame, after ground removal
   /// (e.g. 90 to train 360° sweeps on the front-camera view a KITTI-style test split scores); 360: no crop.
   double crop_fov_deg = 360.0;
+  /// Ego-motion compensation after ground removal and the crop (registration/ego_motion.hpp): the network
+  /// learns the residual flow on pairs whose frame 2 is mapped into frame 1. none: the paper's setting.
+  registration::EgoMotion ego_motion = registration::EgoMotion::kNone;
   bool drop_non_finite = false;
   std::int64_t cache_size = 100000;  ///< pairs kept in memory after reading and ground removal
   std::int64_t workers = 2;          ///< threads preparing batches while the network computes
@@ -106,8 +127,17 @@ enum class ObjectiveType {
 ObjectiveType parse_objective_type(const std::string& text, const std::string& key);
 std::string to_string(ObjectiveType type);
 
+/// The form of the supervised term.
+enum class SupervisedLoss {
+  kSquared,  ///< Eq. 1, mean ||d* − d̂||² (the paper)
+  kEpe,      ///< mean ||d* − d̂||, the EPE3D metric itself (robust; see losses::epe_loss)
+};
+SupervisedLoss parse_supervised_loss(const std::string& text, const std::string& key);
+std::string to_string(SupervisedLoss loss);
+
 struct ObjectiveConfig {
   ObjectiveType type = ObjectiveType::kSelfSupervised;
+  SupervisedLoss supervised_loss = SupervisedLoss::kSquared;
   losses::SelfSupervisedLossOptions self_supervised;
   /// Temporal flip: probability that a pair (X, Y) is presented as (Y, X). Applies to pairs trained without
   /// their labels only (a labeled pair has no ground truth for the reverse direction).
@@ -153,8 +183,16 @@ struct ScheduleConfig {
   BestMetric best_metric = BestMetric::kAuto;
 };
 
+/// How a fresh network (no --init, no resume) starts besides model.init_seed.
+struct InitConfig {
+  /// Zero weights and bias of the last layer (conv 3), so the untrained network predicts zero flow (zero
+  /// residual under ego compensation) and learns departures from it.
+  bool zero_head = false;
+};
+
 struct TrainConfig {
   std::uint64_t seed = 0;
+  InitConfig init;
   DataConfig data;
   /// The network; nullopt when the config has no "model" section (the --init model's options are used).
   std::optional<nn::FlowNet3DOptions> model;

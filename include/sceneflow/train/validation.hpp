@@ -16,6 +16,9 @@ struct ValidationResult {
   std::int64_t pairs = 0;
   std::int64_t labeled_pairs = 0;
   metrics::FlowErrorSums errors;  ///< per point over the labeled pairs
+  /// The same points scored for a zero prediction (zero residual under ego compensation): the level a run
+  /// must get below to have learned anything, logged as `zero_epe`.
+  metrics::FlowErrorSums zero_errors;
   double loss = 0;                ///< the objective's total, mean over pairs
   double nn = 0;                  ///< L_NN, mean over pairs
   double cycle = 0;               ///< L_cycle (the objective's λ), mean over pairs

@@ -1,11 +1,11 @@
 #pragma once
 /// Point-to-point ICP (Besl & McKay): the best single rigid motion between two sweeps, the "ego-motion only"
-/// baseline of scene-flow evaluation.
+/// baseline of scene-flow evaluation and the `icp` ego-motion stage of inference and training.
 
 #include "sceneflow/core/point_cloud.hpp"
-#include "sceneflow/infer/predict.hpp"
+#include "sceneflow/registration/rigid_motion.hpp"
 
-namespace sceneflow::eval {
+namespace sceneflow::registration {
 
 struct IcpOptions {
   int max_iterations = 60;
@@ -20,10 +20,9 @@ struct IcpOptions {
 };
 
 /// Rigid motion T with T·source ≈ target, from the identity: nearest target point of each moved source
-/// point (kd-tree), pairs within the limit, Kabsch fit (infer::fit_rigid_motion) of source onto the matched
+/// point (kd-tree), pairs within the limit, Kabsch fit (fit_rigid_motion) of source onto the matched
 /// target points, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer
 /// than 3 pairs fall within the limit.
-infer::RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target,
-                                    const IcpOptions& options = {});
+RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& options = {});
 
-}  // namespace sceneflow::eval
+}  // namespace sceneflow::registration

@@ -1,11 +1,11 @@
-#include "sceneflow/eval/icp.hpp"
+#include "sceneflow/registration/icp.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <nanoflann.hpp>
 #include <vector>
 
-namespace sceneflow::eval {
+namespace sceneflow::registration {
 
 namespace {
 
@@ -27,8 +27,8 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 
 }  // namespace
 
-infer::RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& o) {
-  infer::RigidMotion motion;
+RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& o) {
+  RigidMotion motion;
   if (source.rows() == 0 || target.rows() == 0) return motion;
   const CloudAdaptor adaptor{target};
   const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
@@ -49,8 +49,8 @@ infer::RigidMotion icp_rigid_motion(const core::Points& source, const core::Poin
       }
     }
     if (matched_source.size() < 3) break;
-    const infer::RigidMotion next =
-        infer::fit_rigid_motion(core::select_rows(source, matched_source), core::select_rows(target, matched_target));
+    const RigidMotion next =
+        fit_rigid_motion(core::select_rows(source, matched_source), core::select_rows(target, matched_target));
     // Largest displacement of a source point between the old and new estimate.
     const double change = (next.apply(source) - moved).rowwise().norm().maxCoeff();
     motion = next;
@@ -61,4 +61,4 @@ infer::RigidMotion icp_rigid_motion(const core::Points& source, const core::Poin
   return motion;
 }
 
-}  // namespace sceneflow::eval
+}  // namespace sceneflow::registration

@@ -1,11 +1,13 @@
-#include "sceneflow/eval/icp.hpp"
+#include "sceneflow/registration/icp.hpp"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <random>
 
-namespace sceneflow::eval {
+#include "support/rigid_motions.hpp"
+
+namespace sceneflow::registration {
 namespace {
 
 core::Points scene(std::int64_t n, std::uint64_t seed) {
@@ -32,19 +34,14 @@ core::Points scene(std::int64_t n, std::uint64_t seed) {
   return p;
 }
 
-infer::RigidMotion motion(float yaw, const Eigen::Vector3f& t) {
-  infer::RigidMotion m;
-  m.rotation = Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()).toRotationMatrix();
-  m.translation = t;
-  return m;
-}
+using test::yaw_motion;
 
 TEST(Icp, RecoversARigidMotionBetweenResampledSweeps) {
   const core::Points source = scene(3000, 1);
-  const infer::RigidMotion truth = motion(0.03f, {0.8f, -0.2f, 0.05f});
+  const RigidMotion truth = yaw_motion(0.03f, {0.8f, -0.2f, 0.05f});
   // The target is the same scene, sampled differently, then moved.
   const core::Points target = truth.apply(scene(3000, 2));
-  const infer::RigidMotion got = icp_rigid_motion(source, target);
+  const RigidMotion got = icp_rigid_motion(source, target);
   const double error = (got.apply(source) - truth.apply(source)).rowwise().norm().maxCoeff();
   EXPECT_LT(error, 0.05);
   const double identity_error = (source - truth.apply(source)).rowwise().norm().mean();
@@ -53,20 +50,20 @@ TEST(Icp, RecoversARigidMotionBetweenResampledSweeps) {
 
 TEST(Icp, ExactCopyConvergesToTheExactMotion) {
   const core::Points source = scene(800, 3);
-  const infer::RigidMotion truth = motion(-0.02f, {0.3f, 0.4f, 0.f});
-  const infer::RigidMotion got = icp_rigid_motion(source, truth.apply(source));
+  const RigidMotion truth = yaw_motion(-0.02f, {0.3f, 0.4f, 0.f});
+  const RigidMotion got = icp_rigid_motion(source, truth.apply(source));
   EXPECT_LT((got.apply(source) - truth.apply(source)).rowwise().norm().maxCoeff(), 1e-3);
 }
 
 TEST(Icp, EmptyOrTooFewPairsGiveTheIdentity) {
-  const infer::RigidMotion a = icp_rigid_motion(core::Points(0, 3), scene(10, 4));
+  const RigidMotion a = icp_rigid_motion(core::Points(0, 3), scene(10, 4));
   EXPECT_TRUE(a.rotation.isIdentity());
   EXPECT_TRUE(a.translation.isZero());
   core::Points far = scene(10, 5);
   far.array() += 100.f;  // nothing within the correspondence limit
-  const infer::RigidMotion b = icp_rigid_motion(scene(10, 6), far);
+  const RigidMotion b = icp_rigid_motion(scene(10, 6), far);
   EXPECT_TRUE(b.translation.isZero());
 }
 
 }  // namespace
-}  // namespace sceneflow::eval
+}  // namespace sceneflow::registration

@@ -1,0 +1,5 @@
+sceneflow_add_test_suite(test_registration
+  SOURCES
+    icp_test.cpp
+    ego_motion_test.cpp
+  LIBS sceneflow::registration)
