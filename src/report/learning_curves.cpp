@@ -1,5 +1,6 @@
 #include "sceneflow/report/learning_curves.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -48,6 +49,7 @@ void write_learning_curves(const std::vector<std::string>& run_dirs, const std::
   spec.x_label = x_axis == "step" ? "training step" : "training time (min, this run's own compute)";
   spec.y_label = metric == "epe" ? "EPE3D (m)" : metric;
   spec.y_min = 0.0;
+  std::vector<viz::Series> zero_levels;
   for (std::size_t r = 0; r < run_dirs.size(); ++r) {
     const std::vector<CurvePoint> curve = read_learning_curve(run_dirs[r], metric);
     const std::string label =
@@ -56,7 +58,7 @@ void write_learning_curves(const std::vector<std::string>& run_dirs, const std::
     line.label = label;
     line.style = viz::SeriesStyle::kLineMarkers;
     line.colour = viz::palette_colour(r);
-    zero.label = label + ": zero prediction";
+    zero.label = label;
     zero.style = viz::SeriesStyle::kLine;
     zero.colour = viz::palette_colour(r);
     for (const CurvePoint& p : curve) {
@@ -69,7 +71,28 @@ void write_learning_curves(const std::vector<std::string>& run_dirs, const std::
       }
     }
     spec.series.push_back(std::move(line));
-    if (!zero.x.empty()) spec.series.push_back(std::move(zero));
+    if (zero.x.empty()) continue;
+    // Runs validated on the same points share one zero level (equal values where both have it): draw it once,
+    // as long as the longest of them.
+    const auto same = std::find_if(zero_levels.begin(), zero_levels.end(), [&](const viz::Series& z) {
+      const std::size_t n = std::min(z.x.size(), zero.x.size());
+      return std::equal(z.y.begin(), z.y.begin() + n, zero.y.begin());
+    });
+    if (same == zero_levels.end()) {
+      zero_levels.push_back(std::move(zero));
+    } else if (zero.x.size() > same->x.size()) {
+      same->x = zero.x;
+      same->y = zero.y;
+    }
+  }
+  for (auto& z : zero_levels) {
+    if (zero_levels.size() == 1) {
+      z.label = "zero prediction";
+      z.colour = viz::Rgb{110, 110, 110};  // shared by every run: in none of their colours
+    } else {
+      z.label = "zero prediction (" + z.label + ")";
+    }
+    spec.series.push_back(std::move(z));
   }
   viz::write_plot_png(spec, path);
 }
