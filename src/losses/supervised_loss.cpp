@@ -1,5 +1,7 @@
 #include "sceneflow/losses/supervised_loss.hpp"
 
+#include <cmath>
+
 #include <ATen/ATen.h>
 
 #include "tensor_checks.hpp"
@@ -21,18 +23,37 @@ at::Tensor supervised_loss(const at::Tensor& predicted, const at::Tensor& truth,
   return (diff.pow(2).sum(2) * weight).sum() / weight.sum().clamp_min(1.0);
 }
 
-at::Tensor epe_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask) {
-  detail::check_points(predicted, "predicted");
-  detail::check_points(truth, "truth");
-  detail::check_same(predicted, "predicted", truth, "truth");
-  const at::Tensor norm = ((predicted - truth).pow(2).sum(2) + 1e-12).sqrt();
-  if (!mask.defined()) return norm.mean();
+namespace {
+
+// Mean of per-point values [B,N] over the points `mask` selects (all when undefined).
+at::Tensor masked_mean(const at::Tensor& values, const at::Tensor& predicted, const at::Tensor& mask) {
+  if (!mask.defined()) return values.mean();
   TORCH_CHECK(mask.dim() == 2 && mask.size(0) == predicted.size(0) && mask.size(1) == predicted.size(1),
               "mask: expected shape [B,N] = [", predicted.size(0), ",", predicted.size(1), "], got ", mask.sizes());
   TORCH_CHECK(mask.device() == predicted.device(), "mask: expected the device of predicted (", predicted.device(),
               "), got ", mask.device());
   const at::Tensor weight = mask.ne(0).to(predicted.scalar_type());
-  return (norm * weight).sum() / weight.sum().clamp_min(1.0);
+  return (values * weight).sum() / weight.sum().clamp_min(1.0);
+}
+
+at::Tensor end_point_errors(const at::Tensor& predicted, const at::Tensor& truth) {
+  detail::check_points(predicted, "predicted");
+  detail::check_points(truth, "truth");
+  detail::check_same(predicted, "predicted", truth, "truth");
+  return ((predicted - truth).pow(2).sum(2) + 1e-12).sqrt();
+}
+
+}  // namespace
+
+at::Tensor epe_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask) {
+  return masked_mean(end_point_errors(predicted, truth), predicted, mask);
+}
+
+at::Tensor berhu_loss(const at::Tensor& predicted, const at::Tensor& truth, double c, const at::Tensor& mask) {
+  TORCH_CHECK(c > 0 && std::isfinite(c), "berhu_loss: c must be a finite number > 0, got ", c);
+  const at::Tensor e = end_point_errors(predicted, truth);
+  const at::Tensor quadratic = (e.pow(2) + c * c) / (2 * c);
+  return masked_mean(at::where(e <= c, e, quadratic), predicted, mask);
 }
 
 }  // namespace sceneflow::losses

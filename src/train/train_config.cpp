@@ -52,7 +52,8 @@ constexpr std::pair<const char*, ObjectiveType> kObjectives[] = {{"supervised", 
                                                                  {"self_supervised", ObjectiveType::kSelfSupervised},
                                                                  {"mixed", ObjectiveType::kMixed}};
 constexpr std::pair<const char*, SupervisedLoss> kSupervisedLosses[] = {{"squared", SupervisedLoss::kSquared},
-                                                                       {"epe", SupervisedLoss::kEpe}};
+                                                                       {"epe", SupervisedLoss::kEpe},
+                                                                       {"berhu", SupervisedLoss::kBerhu}};
 constexpr std::pair<const char*, BestMetric> kBestMetrics[] = {
     {"auto", BestMetric::kAuto}, {"epe", BestMetric::kEpe}, {"loss", BestMetric::kLoss}};
 
@@ -186,6 +187,7 @@ ObjectiveConfig read_objective(const json& j) {
   std::string supervised_loss = to_string(o.supervised_loss);
   r.read("type", type);
   r.read("supervised_loss", supervised_loss);
+  r.read("berhu_threshold", o.berhu_threshold);
   r.read("w_nn", o.self_supervised.w_nn);
   r.read("w_cycle", o.self_supervised.w_cycle);
   r.read("lambda", o.self_supervised.lambda);
@@ -194,6 +196,7 @@ ObjectiveConfig read_objective(const json& j) {
   r.finish();
   o.type = parse_objective_type(type, "objective.type");
   o.supervised_loss = parse_supervised_loss(supervised_loss, "objective.supervised_loss");
+  detail::require_positive("objective.berhu_threshold", o.berhu_threshold);
   if (o.type != ObjectiveType::kSupervised) o.self_supervised.validate("objective");
   detail::require_unit_interval("objective.flip_prob", o.flip_prob);
   if (o.type == ObjectiveType::kMixed) detail::require_positive("objective.w_supervised", o.w_supervised);
@@ -333,6 +336,7 @@ json train_config_to_json(const TrainConfig& c) {
   const auto& ss = c.objective.self_supervised;
   json objective = {{"type", to_string(c.objective.type)},
                     {"supervised_loss", to_string(c.objective.supervised_loss)},
+                    {"berhu_threshold", c.objective.berhu_threshold},
                     {"w_nn", ss.w_nn},
                     {"w_cycle", ss.w_cycle},
                     {"lambda", ss.lambda},

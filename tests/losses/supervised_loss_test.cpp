@@ -71,5 +71,26 @@ TEST(EpeLoss, GradientMatchesCentralDifferencesAndIsFiniteAtAnExactMatch) {
   EXPECT_TRUE(at::isfinite(exact.grad()).all().item<bool>());
 }
 
+TEST(BerhuLoss, IsLinearBelowTheThresholdAndQuadraticAbove) {
+  // Errors 3 and 1 with c = 2: 1 stays 1, 3 becomes (9 + 4) / 4 = 3.25 -> mean 2.125.
+  const at::Tensor predicted = at::tensor({1.f, 2.f, 2.f, 0.f, 0.f, 1.f}).view({1, 2, 3});
+  EXPECT_NEAR(berhu_loss(predicted, at::zeros({1, 2, 3}), 2.0).item<float>(), 2.125f, 1e-6f);
+  // Continuous at c: an error of exactly c costs c on both branches.
+  const at::Tensor at_c = at::tensor({0.f, 0.5f, 0.f}).view({1, 1, 3});
+  EXPECT_NEAR(berhu_loss(at_c, at::zeros({1, 1, 3}), 0.5).item<float>(), 0.5f, 1e-6f);
+  EXPECT_NEAR(berhu_loss(at_c * 1.0001, at::zeros({1, 1, 3}), 0.5).item<float>(), 0.50005f, 1e-5f);
+  const at::Tensor mask = at::tensor({0, 1}, at::kInt).view({1, 2});
+  EXPECT_NEAR(berhu_loss(predicted, at::zeros({1, 2, 3}), 2.0, mask).item<float>(), 1.f, 1e-6f);
+  EXPECT_THROW(berhu_loss(predicted, at::zeros({1, 2, 3}), 0.0), c10::Error);
+}
+
+TEST(BerhuLoss, GradientMatchesCentralDifferences) {
+  const at::Tensor truth = test::uniform_features(2, 5, 3, 3, at::kDouble);
+  const auto result = test::numeric_gradcheck([&](const at::Tensor& p) { return berhu_loss(p, truth, 0.4); },
+                                              test::uniform_features(2, 5, 3, 4, at::kDouble));
+  EXPECT_LT(result.max_abs_error, 1e-7);
+  EXPECT_GT(result.max_abs_grad, 1e-3);
+}
+
 }  // namespace
 }  // namespace sceneflow::losses

@@ -161,6 +161,8 @@ TEST(TrainConfig, BadSimulatedSourcesAndEgoMotionNameTheKey) {
   EXPECT_EQ(key_of({{"data", {{"train", "/x"}}}, {"objective", {{"supervised_loss", "l1"}}}}),
             "objective.supervised_loss");
   EXPECT_EQ(key_of({{"data", {{"train", "/x"}}}, {"init", {{"zero", true}}}}), "init.zero");
+  EXPECT_EQ(key_of({{"data", {{"train", "/x"}}}, {"objective", {{"berhu_threshold", 0}}}}),
+            "objective.berhu_threshold");
   EXPECT_EQ(key_of({{"data",
                      {{"train", "/x"},
                       {"val", json::array({{{"kind", "simulate"}, {"preset", "kitti-like"}, {"split", "test"}}})}}}}),

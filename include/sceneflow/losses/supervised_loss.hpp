@@ -16,4 +16,10 @@ at::Tensor supervised_loss(const at::Tensor& predicted, const at::Tensor& truth,
 /// gradient stays finite at an exact match. Same arguments and mask rule as supervised_loss.
 at::Tensor epe_loss(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& mask = {});
 
+/// The reverse Huber (berHu) form on the end-point error e_i = ||d*_i − d̂_i||: e_i where e_i ≤ c, and
+/// (e_i² + c²) / (2c) above (continuous with a continuous gradient at c). Below c it pulls every point straight
+/// to its target with unit force, so a mostly static residual can be exactly zero; above c it pulls like the
+/// squared error, in proportion to the error, so large motions are learned first. c > 0 in metres.
+at::Tensor berhu_loss(const at::Tensor& predicted, const at::Tensor& truth, double c, const at::Tensor& mask = {});
+
 }  // namespace sceneflow::losses

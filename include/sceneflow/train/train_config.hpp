@@ -131,6 +131,7 @@ std::string to_string(ObjectiveType type);
 enum class SupervisedLoss {
   kSquared,  ///< Eq. 1, mean ||d* − d̂||² (the paper)
   kEpe,      ///< mean ||d* − d̂||, the EPE3D metric itself (robust; see losses::epe_loss)
+  kBerhu,    ///< reverse Huber on the end-point error with threshold berhu_threshold (losses::berhu_loss)
 };
 SupervisedLoss parse_supervised_loss(const std::string& text, const std::string& key);
 std::string to_string(SupervisedLoss loss);
@@ -138,6 +139,7 @@ std::string to_string(SupervisedLoss loss);
 struct ObjectiveConfig {
   ObjectiveType type = ObjectiveType::kSelfSupervised;
   SupervisedLoss supervised_loss = SupervisedLoss::kSquared;
+  double berhu_threshold = 0.1;  ///< m; the berHu form's c
   losses::SelfSupervisedLossOptions self_supervised;
   /// Temporal flip: probability that a pair (X, Y) is presented as (Y, X). Applies to pairs trained without
   /// their labels only (a labeled pair has no ground truth for the reverse direction).
