@@ -60,4 +60,15 @@ void ProgressDisplay::finish() {
   }
 }
 
+void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_deg) {
+  cmd->add_option("--max-range", max_range_m,
+                  "Feed the network only points within this horizontal range (m; 0: all), as its training data "
+                  "was cropped; the others get the ego flow (with --ego-motion) or the ground's rule")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--fov", fov_deg, "Feed the network only points within this forward field of view (deg; 360: all)")
+      ->check(CLI::Range(1.0, 360.0))
+      ->capture_default_str();
+}
+
 }  // namespace sceneflow::cli

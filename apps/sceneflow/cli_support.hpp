@@ -26,6 +26,10 @@ void configure_threads(const GlobalOptions& options);
 /// Checks --device and returns it in canonical form; throws CLI::ValidationError.
 std::string checked_device(const GlobalOptions& options);
 
+/// --max-range and --fov: the network's input domain (infer::InferenceOptions::max_range_m / fov_deg), shared by
+/// the commands that run a model.
+void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_deg);
+
 /// A one-line progress display on stderr: "label  37/120  4.1/s  ETA 0:20".
 /// Shown only on a terminal (or with --progress), never with --quiet.
 class ProgressDisplay {

@@ -241,14 +241,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "Moving/static split without \"moving\" labels: flow this far (m) from the fitted ego motion")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--max-range", a->max_range,
-                  "Feed models only points within this horizontal range (m; 0: all); the others get the ego flow "
-                  "(with --ego-motion) or the ground's rule")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd->add_option("--fov", a->fov, "Feed models only points within this forward field of view (deg; 360: all)")
-      ->check(CLI::Range(1.0, 360.0))
-      ->capture_default_str();
+  add_network_domain_options(cmd, a->max_range, a->fov);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
   cmd->add_flag("--per-scene", a->per_scene, "Also print one line per scene");
   cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);

@@ -234,14 +234,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
                   "non-ground points) or poses (the poses stored in the pair file); the output is the full flow")
       ->check(CLI::IsMember({"none", "icp", "poses"}))
       ->capture_default_str();
-  cmd->add_option("--max-range", a->max_range,
-                  "Feed the network only points within this horizontal range (m; 0: all), as its training data "
-                  "was cropped; the others get the ego flow (with --ego-motion) or the ground's rule")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd->add_option("--fov", a->fov, "Feed the network only points within this forward field of view (deg; 360: all)")
-      ->check(CLI::Range(1.0, 360.0))
-      ->capture_default_str();
+  add_network_domain_options(cmd, a->max_range, a->fov);
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->add_option("--render", a->render,

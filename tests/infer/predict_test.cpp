@@ -30,6 +30,13 @@ core::FramePair moved_pair(std::int64_t n1, std::int64_t n2, std::uint64_t seed)
   return pair;
 }
 
+// Frame-1 points 0, 8, 16, ... labelled ground; no frame-2 ground.
+void mark_every_eighth_point_ground(core::FramePair& pair) {
+  pair.labels["ground"].assign(static_cast<std::size_t>(pair.pos1.rows()), 0);
+  pair.labels2["ground"].assign(static_cast<std::size_t>(pair.pos2.rows()), 0);
+  for (std::size_t i = 0; i < pair.labels["ground"].size(); i += 8) pair.labels["ground"][i] = 1;
+}
+
 nn::FlowNet3D small_model() {
   nn::FlowNet3D model(test::small_options());
   test::randomize_batch_norm(model, 5);
@@ -120,9 +127,7 @@ TEST(PredictFlow, InterpolationGivesEveryPointAFlowAndExactValuesAtSampledPoints
 TEST(PredictFlow, GroundGetsTheRigidMotionOfTheRest) {
   nn::FlowNet3D model = small_model();
   core::FramePair pair = moved_pair(256, 256, 4);
-  pair.labels["ground"].assign(256, 0);
-  pair.labels2["ground"].assign(256, 0);
-  for (int i = 0; i < 256; i += 8) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
+  mark_every_eighth_point_ground(pair);
   InferenceOptions options;
   options.protocol = Protocol::kChunksAll;
   options.num_points = 128;
@@ -171,9 +176,7 @@ TEST(PredictFlow, EgoCompensationRunsTheNetworkOnTheCompensatedPairAndComposesIt
   const RigidMotion ego = yaw_motion(0.05f, {0.9f, -0.1f, 0.02f});
   pair.pos2 = ego.apply(pair.pos2);
   pair.ego_motion = ego.matrix();
-  pair.labels["ground"].assign(256, 0);
-  pair.labels2["ground"].assign(256, 0);
-  for (int i = 0; i < 256; i += 8) pair.labels["ground"][static_cast<std::size_t>(i)] = 1;
+  mark_every_eighth_point_ground(pair);
   InferenceOptions options;
   options.protocol = Protocol::kChunksAll;
   options.num_points = 128;
