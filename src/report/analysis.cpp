@@ -138,4 +138,40 @@ double quantile(std::vector<float> values, double q) {
   return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
+SeedStatistics seed_statistics(const std::vector<double>& values) {
+  SeedStatistics s;
+  double sum = 0.0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v;
+    ++s.n;
+  }
+  if (s.n == 0) return s;
+  s.mean = sum / s.n;
+  if (s.n < 2) return s;
+  double squares = 0.0;
+  for (double v : values) {
+    if (std::isfinite(v)) squares += (v - s.mean) * (v - s.mean);
+  }
+  s.standard_error = std::sqrt(squares / (s.n - 1) / s.n);
+  return s;
+}
+
+Comparison compare_seed_means(const SeedStatistics& a, const SeedStatistics& b, double fallback_standard_error) {
+  Comparison c;
+  double se = std::max(a.n > 1 ? a.standard_error : 0.0, b.n > 1 ? b.standard_error : 0.0);
+  if (a.n < 2 && b.n < 2) {
+    se = fallback_standard_error;
+    c.used_fallback = fallback_standard_error > 0.0;
+  }
+  c.margin = 2.0 * se;
+  if (a.n == 0 || b.n == 0) return c;
+  if (a.mean < b.mean - c.margin) {
+    c.difference = Difference::kLower;
+  } else if (a.mean > b.mean + c.margin) {
+    c.difference = Difference::kHigher;
+  }
+  return c;
+}
+
 }  // namespace sceneflow::report

@@ -94,28 +94,19 @@ double value(const json& eval, const Metric& m) {
 
 struct Cell {
   double mean = std::nan("");
-  double spread = 0;  // half the range over seeds
+  double se = 0;  // standard error of the mean over seeds
   int n = 0;
+  SeedStatistics statistics() const { return {mean, se, n}; }
 };
 
 Cell cell(const ReportInputs& in, const std::vector<std::string>& keys, const Metric& m) {
-  Cell c;
-  double lo = 1e300, hi = -1e300, sum = 0;
+  std::vector<double> values;
   for (const auto& k : keys) {
     const auto it = in.eval.find(k);
-    if (it == in.eval.end()) continue;
-    const double v = value(it->second, m);
-    if (!std::isfinite(v)) continue;
-    sum += v;
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
-    ++c.n;
+    if (it != in.eval.end()) values.push_back(value(it->second, m));
   }
-  if (c.n > 0) {
-    c.mean = sum / c.n;
-    c.spread = c.n > 1 ? (hi - lo) / 2 : 0;
-  }
-  return c;
+  const SeedStatistics s = seed_statistics(values);
+  return {s.mean, s.standard_error, s.n};
 }
 
 std::string format_cell(const Cell& c, bool percent) {
@@ -123,7 +114,7 @@ std::string format_cell(const Cell& c, bool percent) {
   const double scale = percent ? 100.0 : 1.0;
   const std::string mean = percent ? fmt::format("{:.1f}%", c.mean * scale) : fmt::format("{:.4f}", c.mean);
   if (c.n < 2) return mean;
-  return percent ? fmt::format("{} ± {:.1f}", mean, c.spread * scale) : fmt::format("{} ± {:.4f}", mean, c.spread);
+  return percent ? fmt::format("{} ± {:.1f}", mean, c.se * scale) : fmt::format("{} ± {:.4f}", mean, c.se);
 }
 
 struct Row {
@@ -142,7 +133,7 @@ std::string markdown_table(const ReportInputs& in, const std::vector<Row>& rows,
     for (const Metric& m : kMetrics) {
       const Cell c = cell(in, r.keys, m);
       md << " | " << format_cell(c, m.percent);
-      jr[std::string(m.subset) + "_" + m.key] = {{"mean", c.n ? json(c.mean) : json()}, {"spread", c.spread}, {"seeds", c.n}};
+      jr[std::string(m.subset) + "_" + m.key] = {{"mean", c.n ? json(c.mean) : json()}, {"standard_error", c.se}, {"seeds", c.n}};
     }
     if (r.paper) {
       md << fmt::format(" | {:.3f} / {:.2f}% / {:.2f}%", r.paper->epe, r.paper->acc5, r.paper->acc10);
@@ -162,42 +153,56 @@ std::vector<std::string> seeded(const std::string& key, const std::vector<std::u
   return keys;
 }
 
-// "ours is lower than the baseline by more than both spreads" -> a clear difference.
-// `single_seed_noise`: the noise scale used when both sides come from one seed (no spread of their own), e.g.
-// the largest seed spread of Table 1.
+// A sentence comparing two rows by EPE (analysis.hpp: clear only beyond twice the larger standard error).
+// `single_seed_se`: the noise scale used when neither side has two seeds, e.g. the largest standard error of
+// Table 1.
 std::string compare(const ReportInputs& in, const std::vector<std::string>& ours, const std::vector<std::string>& base,
-                    const std::string& ours_name, const std::string& base_name, double single_seed_noise = 0.0) {
+                    const std::string& ours_name, const std::string& base_name, double single_seed_se = 0.0) {
   const Metric& epe = kMetrics[0];
   const Cell a = cell(in, ours, epe), b = cell(in, base, epe);
   if (a.n == 0 || b.n == 0) return "";
-  double margin = a.spread + b.spread;
-  std::string noise = fmt::format("the seed spread ({:.4f} m)", margin);
-  if (a.n < 2 && b.n < 2 && single_seed_noise > 0) {
-    margin = single_seed_noise;
-    noise = fmt::format("the noise scale ({:.4f} m: one seed each here, so the largest Table 1 seed spread stands in)",
-                        margin);
-  }
-  if (a.mean < b.mean - margin) {
-    return fmt::format("{} has lower EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect holds here.",
-                       ours_name, base_name, a.mean, b.mean, noise);
-  }
-  if (a.mean > b.mean + margin) {
-    return fmt::format("{} has higher EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect does not "
-                       "show here.",
-                       ours_name, base_name, a.mean, b.mean, noise);
+  const Comparison c = compare_seed_means(a.statistics(), b.statistics(), single_seed_se);
+  const std::string noise =
+      c.used_fallback
+          ? fmt::format("twice the standard error ({:.4f} m: one seed each here, so the largest standard error of "
+                        "Table 1 stands in)",
+                        c.margin)
+          : fmt::format("twice the larger standard error over seeds ({:.4f} m)", c.margin);
+  switch (c.difference) {
+    case Difference::kLower:
+      return fmt::format("{} has lower EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect holds "
+                         "here.",
+                         ours_name, base_name, a.mean, b.mean, noise);
+    case Difference::kHigher:
+      return fmt::format("{} has higher EPE than {} ({:.4f} vs {:.4f} m), by more than {}: the paper's effect does "
+                         "not show here.",
+                         ours_name, base_name, a.mean, b.mean, noise);
+    case Difference::kNoClearDifference:
+      break;
   }
   return fmt::format("{} and {} ({:.4f} vs {:.4f} m) differ by less than {}: no clear difference.", ours_name,
                      base_name, a.mean, b.mean, noise);
 }
 
-// The largest half-range over seeds of Table 1's trained rows (0 without two seeds).
+// What the ± of the tables means, and how much to trust it with this many seeds.
+std::string seeds_sentence(std::size_t seeds) {
+  if (seeds < 2) return "One training seed per row: the tables carry no seed spread.";
+  return fmt::format(
+      "Rows trained with {} seeds read mean ± standard error of the mean over the seeds; a difference counts as "
+      "clear only when it exceeds twice the larger standard error of the two rows.{}",
+      seeds,
+      seeds < 3 ? " With two seeds the standard error is itself very uncertain: treat the spreads as indicative."
+                : "");
+}
+
+// The largest standard error over seeds of Table 1's trained rows (0 without two seeds).
 double table1_noise(const ReportInputs& in, const std::vector<std::uint64_t>& seeds) {
   double noise = 0.0;
   for (const char* row : {"kitti-sup", "kitti-self", "nus-self+kitti-self", "nus-self+kitti-sup"}) {
     std::vector<std::string> keys;
     for (auto s : seeds) keys.push_back(fmt::format("{}-s{}", row, s));
     const Cell c = cell(in, keys, kMetrics[0]);
-    if (c.n > 1) noise = std::max(noise, c.spread);
+    if (c.n > 1) noise = std::max(noise, c.se);
   }
   return noise;
 }
@@ -219,8 +224,11 @@ std::string against_baselines(const ReportInputs& in, const std::vector<std::pai
   }
   if (best_name.empty()) return "";
   const auto relation = [&](const Cell& base) {
-    if (best.mean < base.mean - best.spread) return "below";
-    if (best.mean > base.mean + best.spread) return "above";
+    switch (compare_seed_means(best.statistics(), base.statistics()).difference) {
+      case Difference::kLower: return "below";
+      case Difference::kHigher: return "above";
+      case Difference::kNoClearDifference: break;
+    }
     return "level with";
   };
   return fmt::format("Against the trivial baselines, the best learned row ({}, {:.4f} m) lies {} zero flow ({:.4f} m) "
@@ -354,7 +362,7 @@ json write_report(const ReportInputs& in) {
   md << fmt::format(
       "All numbers are measured on the simulated **kitti-like test split** ({} scenes, ground removed by its labels, "
       "every remaining point of frame t scored, occluded ones included) with {}. EPE3D, ACC and Outliers are "
-      "per point over the whole split. Where several seeds were run, cells read mean ± half the range over seeds. "
+      "per point over the whole split. "
       "The paper's numbers were measured by the authors on **real KITTI** and are shown for reference only; "
       "their absolute values are not comparable with simulated data.\n\n",
       in.test_files.size(),
@@ -373,6 +381,7 @@ json write_report(const ReportInputs& in) {
                                   : fmt::format("; frame t+1 compensated by the ego motion ({}) and the network "
                                                 "predicting the residual flow",
                                                 p.ego_motion)));
+  md << seeds_sentence(p.seeds.size()) << "\n\n";
   md << fmt::format("Scaled down from the paper: {} points per frame (paper 2048), batch {} (paper 8), training steps "
                     "per stage: nuscenes-like {}, kitti-like {}; fine-tuning optimiser {}; nuscenes-like sweeps "
                     "cropped to the forward {}° when trained on; datasets: {}.\n\n",

@@ -66,5 +66,36 @@ TEST(Quantile, InterpolatesAndSkipsNaN) {
   EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
 }
 
+TEST(SeedStatistics, MeanAndStandardErrorMatchHandComputedValues) {
+  // {1, 2, 3}: mean 2, sample standard deviation 1, standard error 1/√3; the NaN is skipped.
+  const SeedStatistics s = seed_statistics({1.0, std::nan(""), 2.0, 3.0});
+  EXPECT_EQ(s.n, 3);
+  EXPECT_DOUBLE_EQ(s.mean, 2.0);
+  EXPECT_NEAR(s.standard_error, 1.0 / std::sqrt(3.0), 1e-12);
+  const SeedStatistics one = seed_statistics({0.5});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_DOUBLE_EQ(one.standard_error, 0.0);
+  EXPECT_EQ(seed_statistics({}).n, 0);
+}
+
+TEST(CompareSeedMeans, ClearOnlyBeyondTwiceTheLargerStandardError) {
+  const SeedStatistics a{2.0, 0.5, 3}, small_se{3.2, 0.1, 3};
+  // margin 2 × max(0.5, 0.1) = 1.0: a gap of 1.2 is clear, 0.9 is not.
+  const Comparison clear = compare_seed_means(a, small_se);
+  EXPECT_EQ(clear.difference, Difference::kLower);
+  EXPECT_DOUBLE_EQ(clear.margin, 1.0);
+  EXPECT_EQ(compare_seed_means(small_se, a).difference, Difference::kHigher);
+  EXPECT_EQ(compare_seed_means(a, {2.9, 0.1, 3}).difference, Difference::kNoClearDifference);
+  // A deterministic baseline (one value) against a seeded row: the row's standard error sets the margin.
+  EXPECT_EQ(compare_seed_means(a, {2.9, 0.0, 1}).difference, Difference::kNoClearDifference);
+  EXPECT_EQ(compare_seed_means(a, {3.1, 0.0, 1}).difference, Difference::kLower);
+  // Neither side seeded: the fallback stands in, and says so.
+  const Comparison fallback = compare_seed_means({1.0, 0.0, 1}, {1.3, 0.0, 1}, 0.2);
+  EXPECT_TRUE(fallback.used_fallback);
+  EXPECT_DOUBLE_EQ(fallback.margin, 0.4);
+  EXPECT_EQ(fallback.difference, Difference::kNoClearDifference);
+  EXPECT_EQ(compare_seed_means({1.0, 0.0, 1}, {1.3, 0.0, 1}).difference, Difference::kLower);
+}
+
 }  // namespace
 }  // namespace sceneflow::report

@@ -3,6 +3,7 @@
 /// magnitude (Fig. 4) and by local point density (supplementary), with 95%
 /// confidence intervals, and the error distribution on log-spaced bins.
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -40,5 +41,25 @@ std::vector<float> local_density(const core::Points& points, float radius = 0.1f
 
 /// The q-quantile (0..1, linear interpolation) of the values; NaN when empty.
 double quantile(std::vector<float> values, double q);
+
+/// A metric over training seeds: the mean and the standard error of the mean (sample standard deviation / √n;
+/// 0 below two seeds). Non-finite values are skipped.
+struct SeedStatistics {
+  double mean = std::nan("");
+  double standard_error = 0.0;
+  int n = 0;
+};
+SeedStatistics seed_statistics(const std::vector<double>& values);
+
+/// How two seed means compare: a difference is clear only when the gap exceeds twice the larger standard
+/// error of the two. When neither side has two seeds, `fallback_standard_error` (e.g. the largest standard
+/// error of a table with seeds) stands in; with no noise estimate at all every gap counts as clear.
+enum class Difference { kLower, kHigher, kNoClearDifference };
+struct Comparison {
+  Difference difference = Difference::kNoClearDifference;
+  double margin = 0.0;         ///< the gap a clear difference must exceed
+  bool used_fallback = false;  ///< margin from `fallback_standard_error`
+};
+Comparison compare_seed_means(const SeedStatistics& a, const SeedStatistics& b, double fallback_standard_error = 0.0);
 
 }  // namespace sceneflow::report
