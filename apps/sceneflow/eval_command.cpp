@@ -27,6 +27,7 @@ struct EvalArgs {
   std::vector<std::string> models;
   std::vector<std::string> baselines;
   std::vector<std::string> ego_motions;
+  std::vector<std::string> refinements;
   double max_range = 0.0;
   double fov = 360.0;
   std::string mean_flow_from;
@@ -143,6 +144,22 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                          eval::oracle_rigid_predictor(ground, a.moving_threshold)});
     }
   }
+  // Every method under every refinement asked for; "none" keeps the method as it is.
+  if (!a.refinements.empty()) {
+    std::vector<Method> refined;
+    for (const Method& m : methods) {
+      for (const std::string& r : a.refinements) {
+        infer::RefineOptions refine;
+        refine.method = infer::parse_refinement(r, "--refine");
+        if (refine.method == infer::Refinement::kNone) {
+          refined.push_back(m);
+        } else {
+          refined.push_back({m.name + " [refine " + r + "]", m.kind, eval::refined_predictor(m.predictor, ground, refine)});
+        }
+      }
+    }
+    methods = std::move(refined);
+  }
   eval::EvalOptions options;
   options.moving_threshold = a.moving_threshold;
   options.drop_non_finite = a.drop_non_finite;
@@ -155,6 +172,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                         {"moving_threshold", a.moving_threshold},
                         {"methods", nlohmann::json::array()}};
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
+  out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
   std::vector<eval::EvalResult> results;
   for (const Method& m : methods) {
     ProgressDisplay progress("eval " + short_name(m.name), global);
@@ -216,6 +234,11 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "Ego-motion compensation before each model (repeatable, each scored): none (the paper's setting), "
                   "icp (ICP of the non-ground points), poses (the poses stored in the pair files)")
       ->check(CLI::IsMember({"none", "icp", "poses"}));
+  cmd->add_option("--refine", a->refinements,
+                  "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
+                  "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "
+                  "the cluster into frame 2 where that explains it better)")
+      ->check(CLI::IsMember({"none", "clusters"}));
   cmd->add_option("--protocol", a->protocol,
                   "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
                   "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "

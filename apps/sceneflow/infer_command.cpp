@@ -12,6 +12,7 @@
 #include "render_support.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/infer/predict.hpp"
+#include "sceneflow/infer/refine.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/arrays.hpp"
 #include "sceneflow/io/npy.hpp"
@@ -40,6 +41,7 @@ struct InferArgs {
   float height_threshold = -1.4f;
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
+  std::string refine = "none";
   double max_range = 0.0;
   double fov = 360.0;
   std::uint64_t seed = 0;
@@ -113,8 +115,18 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   return o;
 }
 
+// The network's flow, refined per pair when --refine asks for it.
+infer::FlowPrediction predict(nn::FlowNet3D& model, const core::FramePair& pair, const infer::InferenceOptions& options,
+                              const infer::RefineOptions& refine) {
+  infer::FlowPrediction p = infer::predict_flow(model, pair, options);
+  infer::refine_prediction(pair, p, options.ground, refine);
+  return p;
+}
+
 void run_infer(const InferArgs& a, const GlobalOptions& global) {
   const infer::InferenceOptions options = inference_options(a, global);
+  infer::RefineOptions refine;
+  refine.method = infer::parse_refinement(a.refine, "--refine");
   const bool batch = a.inputs.size() == 1 && fs::is_directory(a.inputs[0]);
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
@@ -139,7 +151,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
     ProgressDisplay progress("infer", global);
     for (std::size_t i = 0; i < files.size(); ++i) {
       const core::FramePair pair = io::read_pair(files[i], read);
-      const infer::FlowPrediction p = infer::predict_flow(model, pair, options);
+      const infer::FlowPrediction p = predict(model, pair, options, refine);
       if (!a.output.empty()) {
         write_prediction((fs::path(a.output) / fs::path(files[i]).stem()).string() + ".npy", pair, p);
       }
@@ -171,7 +183,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
                                               pair.flow->rows(), pair.pos1.rows()));
     }
   }
-  const infer::FlowPrediction p = infer::predict_flow(model, pair, options);
+  const infer::FlowPrediction p = predict(model, pair, options, refine);
   std::int64_t predicted = 0;
   for (auto v : p.predicted) predicted += v;
   fmt::print("{} points at t, {} at t+1: flow for {} points ({})\n", pair.pos1.rows(), pair.pos2.rows(), predicted,
@@ -235,6 +247,12 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"none", "icp", "poses"}))
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
+  cmd->add_option("--refine", a->refine,
+                  "Per-pair refinement of the network's flow: none, or clusters (one rigid motion per Euclidean "
+                  "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "
+                  "that explains it better)")
+      ->check(CLI::IsMember({"none", "clusters"}))
+      ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->add_option("--render", a->render,

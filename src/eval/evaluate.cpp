@@ -81,6 +81,14 @@ Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOpti
   };
 }
 
+Predictor refined_predictor(Predictor inner, data::GroundRemovalOptions ground, infer::RefineOptions options) {
+  return [inner = std::move(inner), ground, options](const core::FramePair& pair) {
+    infer::FlowPrediction p = inner(pair);
+    infer::refine_prediction(pair, p, ground, options);
+    return p;
+  };
+}
+
 Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow) {
   return [ground, flow](const core::FramePair& pair) {
     infer::FlowPrediction p = full_resolution(pair, data::non_ground(pair.pos1, ground, find_ground(pair.labels)));

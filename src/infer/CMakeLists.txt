@@ -1,5 +1,6 @@
 add_library(sceneflow_infer
   predict.cpp
+  refine.cpp
 )
 add_library(sceneflow::infer ALIAS sceneflow_infer)
 sceneflow_target_defaults(sceneflow_infer)

@@ -2,7 +2,9 @@
 # eval alike).
 add_library(sceneflow_registration
   rigid_motion.cpp
+  point_index.cpp
   icp.cpp
+  clusters.cpp
   ego_motion.cpp
 )
 add_library(sceneflow::registration ALIAS sceneflow_registration)

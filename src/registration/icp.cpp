@@ -2,36 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <nanoflann.hpp>
 #include <vector>
 
 namespace sceneflow::registration {
 
-namespace {
-
-// nanoflann's dataset interface over an [M,3] row-major cloud.
-struct CloudAdaptor {
-  const core::Points& points;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points.rows()); }
-  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return points(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(dim));
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor, 3,
-                                                 std::uint32_t>;
-
-}  // namespace
-
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& o) {
-  RigidMotion motion;
-  if (source.rows() == 0 || target.rows() == 0) return motion;
-  const CloudAdaptor adaptor{target};
-  const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  if (source.rows() == 0 || target.rows() == 0) return RigidMotion();
+  return icp_rigid_motion(source, PointIndex(target), o, RigidMotion());
+}
+
+RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree, const IcpOptions& o,
+                             const RigidMotion& initial) {
+  RigidMotion motion = initial;
+  if (source.rows() == 0 || tree.size() == 0) return motion;
+  const core::Points& target = tree.points();
   double limit = o.initial_distance;
   std::vector<std::int64_t> matched_source, matched_target;
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
@@ -40,12 +24,11 @@ RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& tar
     matched_target.clear();
     const double limit2 = limit * limit;
     for (Eigen::Index i = 0; i < moved.rows(); ++i) {
-      std::uint32_t index = 0;
-      float dist2 = 0;
       const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
-      if (tree.knnSearch(query, 1, &index, &dist2) == 1 && dist2 <= limit2) {
+      const PointIndex::Neighbour n = tree.nearest(query);
+      if (n.index >= 0 && n.dist2 <= limit2) {
         matched_source.push_back(i);
-        matched_target.push_back(index);
+        matched_target.push_back(n.index);
       }
     }
     if (matched_source.size() < 3) break;

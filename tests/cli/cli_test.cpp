@@ -8,7 +8,9 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "nn/small_model.hpp"
@@ -216,6 +218,33 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
                               "--ego-motion poses");
   EXPECT_EQ(no_poses.code, 1) << no_poses.output;
   EXPECT_NE(no_poses.output.find("poses"), std::string::npos) << no_poses.output;
+}
+
+TEST(Cli, EvalAndInferRefineByRigidClusters) {
+  const std::string dir = temp_dir("eval_refine");
+  std::filesystem::create_directories(dir + "/data");
+  // Every point moves by the same 0.5 m: the clusters' ICP finds it from zero flow.
+  io::write_kitti_sceneflow(dir + "/data/000000.npz", labeled_pair(3000, 9));
+  const CliRun r = run("eval " + dir + "/data --baseline zero --refine none --refine clusters --json " + dir +
+                       "/eval.json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir + "/eval.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["methods"].size(), 2u);
+  EXPECT_EQ(j["methods"][1]["name"], "zero flow [refine clusters]");
+  const double plain = j["methods"][0]["all"]["per_point"]["epe"].get<double>();
+  const double refined = j["methods"][1]["all"]["per_point"]["epe"].get<double>();
+  EXPECT_NEAR(plain, 0.5, 1e-4);
+  EXPECT_LT(refined, 0.05) << r.output;
+
+  const CliRun bad = run("eval " + dir + "/data --baseline zero --refine magic");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--refine"), std::string::npos) << bad.output;
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, dir + "/model.pt");
+  const CliRun infer = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --num-points 128 --refine clusters");
+  EXPECT_EQ(infer.code, 0) << infer.output;
+  EXPECT_NE(infer.output.find("metrics: EPE3D"), std::string::npos) << infer.output;
 }
 
 TEST(Cli, CurvesPlotsRunsAndNamesAMissingLog) {

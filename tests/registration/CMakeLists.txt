@@ -1,5 +1,6 @@
 sceneflow_add_test_suite(test_registration
   SOURCES
     icp_test.cpp
+    clusters_test.cpp
     ego_motion_test.cpp
   LIBS sceneflow::registration)

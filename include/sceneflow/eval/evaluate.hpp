@@ -13,6 +13,7 @@
 #include "sceneflow/core/progress.hpp"
 #include "sceneflow/eval/moving_points.hpp"
 #include "sceneflow/infer/predict.hpp"
+#include "sceneflow/infer/refine.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
 #include "sceneflow/registration/icp.hpp"
@@ -42,6 +43,9 @@ Predictor oracle_translation_predictor(data::GroundRemovalOptions ground);
 /// non-ground points (label "moving" = 0, else the ego-residual rule of moving_points), for every point: the
 /// exact ego motion, with moving objects left at it.
 Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving_threshold = 0.05f);
+
+/// `inner` followed by the per-pair refinement `options` (infer/refine.hpp), frame-2 ground removed by `ground`.
+Predictor refined_predictor(Predictor inner, data::GroundRemovalOptions ground, infer::RefineOptions options);
 
 /// Metrics of one subset of points.
 struct SubsetSummary {

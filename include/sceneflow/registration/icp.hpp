@@ -3,6 +3,7 @@
 /// baseline of scene-flow evaluation and the `icp` ego-motion stage of inference and training.
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/registration/point_index.hpp"
 #include "sceneflow/registration/rigid_motion.hpp"
 
 namespace sceneflow::registration {
@@ -24,5 +25,10 @@ struct IcpOptions {
 /// target points, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer
 /// than 3 pairs fall within the limit.
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& options = {});
+
+/// The same from `initial` instead of the identity, against an index of the target built once (the cluster
+/// refinement registers many small sources into one frame).
+RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& target, const IcpOptions& options,
+                             const RigidMotion& initial);
 
 }  // namespace sceneflow::registration

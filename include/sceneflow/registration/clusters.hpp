@@ -1,0 +1,48 @@
+#pragma once
+/// Euclidean clustering of a point cloud and the rigid-cluster refinement of a flow estimate: the non-ground
+/// points of a LiDAR sweep fall apart into objects, each of which moves rigidly, so a noisy per-point flow can
+/// be replaced, cluster by cluster, by one rigid motion: the motion fitted to the flow or, where it explains
+/// the cluster much better, the motion ICP finds when it registers the cluster into frame 2 from that fit.
+
+#include <cstdint>
+#include <vector>
+
+#include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/registration/icp.hpp"
+
+namespace sceneflow::registration {
+
+/// Connected components of the graph linking points at most `radius` apart (single linkage). Returns one
+/// label per point: 0, 1, ... by decreasing component size (ties by lowest point index), or -1 for the points
+/// of components smaller than `min_points`.
+std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double radius, std::int64_t min_points);
+
+struct ClusterRefinementOptions {
+  /// Linking distance of the clustering (m) and the smallest cluster that is refined.
+  double cluster_radius = 0.5;
+  std::int64_t min_cluster_points = 10;
+  /// ICP of each cluster into frame 2, started from the rigid fit of its flow.
+  IcpOptions icp = {30, 1.0, 0.2, 0.8, 1e-5};
+  /// A motion's score: the mean over the cluster of the distance from each moved point to its nearest
+  /// frame-2 point, capped at this value (m), so that points with no counterpart (occlusion) do not decide.
+  double score_cap = 0.5;
+  /// ICP's motion replaces the fit only where its score is at most this fraction of the fit's (chosen from
+  /// 1, 0.5, 0.3, 0.2 and 0.1 on the first 20 scenes of a kitti-like train split, never on a test split:
+  /// docs/training.md, "Per-pair refinement").
+  double icp_ratio = 0.3;
+};
+
+struct ClusterRefinementStats {
+  std::int64_t clusters = 0;       ///< clusters refined
+  std::int64_t icp_chosen = 0;     ///< of which ICP's motion explained the cluster better than the fit
+  std::int64_t points_refined = 0;  ///< points in refined clusters
+};
+
+/// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
+/// `pos2` [M,3] (non-ground frame-2 points): every point of a cluster gets the cluster's rigid motion, points
+/// outside clusters keep their flow. Throws core::Error when pos1 and flow differ in size.
+core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
+                                     const ClusterRefinementOptions& options = {},
+                                     ClusterRefinementStats* stats = nullptr);
+
+}  // namespace sceneflow::registration

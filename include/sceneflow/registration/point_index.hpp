@@ -1,0 +1,40 @@
+#pragma once
+/// A kd-tree over a point cloud for nearest-neighbour and radius queries, built once and shared by ICP runs
+/// and the cluster refinement, which query the same frame-2 cloud many times.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sceneflow/core/point_cloud.hpp"
+
+namespace sceneflow::registration {
+
+class PointIndex {
+ public:
+  /// Copies `points` [M,3] and indexes them.
+  explicit PointIndex(core::Points points);
+  ~PointIndex();
+  PointIndex(PointIndex&&) noexcept;
+  PointIndex& operator=(PointIndex&&) noexcept;
+
+  const core::Points& points() const { return points_; }
+  std::int64_t size() const { return points_.rows(); }
+
+  /// The nearest indexed point of `query`: its index and squared distance; index -1 when the index is empty.
+  struct Neighbour {
+    std::int64_t index = -1;
+    float dist2 = 0.0f;
+  };
+  Neighbour nearest(const float query[3]) const;
+
+  /// Indices of every indexed point within `radius` (inclusive) of `query`, in no particular order.
+  void within(const float query[3], float radius, std::vector<std::int64_t>& out) const;
+
+ private:
+  struct Tree;
+  core::Points points_;
+  std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace sceneflow::registration

@@ -1,0 +1,47 @@
+#include "sceneflow/infer/refine.hpp"
+
+#include "sceneflow/core/error.hpp"
+
+namespace sceneflow::infer {
+
+Refinement parse_refinement(const std::string& text, const std::string& key) {
+  if (text == "none") return Refinement::kNone;
+  if (text == "clusters") return Refinement::kClusters;
+  throw core::ConfigError(key, "unknown refinement '" + text + "' (expected none or clusters)");
+}
+
+std::string to_string(Refinement refinement) {
+  switch (refinement) {
+    case Refinement::kNone: return "none";
+    case Refinement::kClusters: return "clusters";
+  }
+  return "none";
+}
+
+registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
+                                                       const data::GroundRemovalOptions& ground,
+                                                       const RefineOptions& options) {
+  if (options.method == Refinement::kNone) return {};
+  const auto n1 = static_cast<std::size_t>(pair.pos1.rows());
+  if (prediction.flow.rows() != pair.pos1.rows() || prediction.predicted.size() != n1 ||
+      prediction.ground.size() != n1) {
+    throw core::Error("refinement: the prediction does not match the pair's frame 1");
+  }
+  data::Indices rows1;
+  for (std::size_t i = 0; i < n1; ++i) {
+    if (prediction.predicted[i] && !prediction.ground[i]) rows1.push_back(static_cast<std::int64_t>(i));
+  }
+  const auto find = [](const auto& labels) {
+    const auto it = labels.find("ground");
+    return it == labels.end() ? nullptr : &it->second;
+  };
+  const data::Indices rows2 = data::non_ground(pair.pos2, ground, find(pair.labels2));
+  registration::ClusterRefinementStats stats;
+  const core::Points refined =
+      registration::refine_flow_by_clusters(core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),
+                                            core::select_rows(pair.pos2, rows2), options.clusters, &stats);
+  for (std::size_t k = 0; k < rows1.size(); ++k) prediction.flow.row(rows1[k]) = refined.row(static_cast<Eigen::Index>(k));
+  return stats;
+}
+
+}  // namespace sceneflow::infer

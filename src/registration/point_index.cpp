@@ -1,0 +1,66 @@
+#include "sceneflow/registration/point_index.hpp"
+
+#include <nanoflann.hpp>
+
+namespace sceneflow::registration {
+
+namespace {
+
+// nanoflann's dataset interface over an [M,3] row-major cloud.
+struct CloudAdaptor {
+  const core::Points* points;
+  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points->rows()); }
+  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    return (*points)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(dim));
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor,
+                                                   3, std::uint32_t>;
+
+}  // namespace
+
+struct PointIndex::Tree {
+  explicit Tree(const core::Points* points)
+      : adaptor{points}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
+  CloudAdaptor adaptor;
+  KdTree index;
+};
+
+PointIndex::PointIndex(core::Points points) : points_(std::move(points)) {
+  if (points_.rows() > 0) tree_ = std::make_unique<Tree>(&points_);
+}
+
+PointIndex::~PointIndex() = default;
+// The tree points at points_, whose heap buffer moves with it, so a moved index stays valid.
+PointIndex::PointIndex(PointIndex&&) noexcept = default;
+PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
+
+PointIndex::Neighbour PointIndex::nearest(const float query[3]) const {
+  Neighbour n;
+  if (!tree_) return n;
+  std::uint32_t index = 0;
+  float dist2 = 0.0f;
+  if (tree_->index.knnSearch(query, 1, &index, &dist2) == 1) {
+    n.index = index;
+    n.dist2 = dist2;
+  }
+  return n;
+}
+
+void PointIndex::within(const float query[3], float radius, std::vector<std::int64_t>& out) const {
+  out.clear();
+  if (!tree_) return;
+  std::vector<std::pair<std::uint32_t, float>> matches;
+  nanoflann::SearchParams params;
+  params.sorted = false;
+  tree_->index.radiusSearch(query, radius * radius, matches, params);
+  out.reserve(matches.size());
+  for (const auto& m : matches) out.push_back(m.first);
+}
+
+}  // namespace sceneflow::registration

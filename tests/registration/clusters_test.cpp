@@ -1,0 +1,150 @@
+#include "sceneflow/registration/clusters.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+#include <random>
+
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/registration/point_index.hpp"
+#include "support/rigid_motions.hpp"
+
+namespace sceneflow::registration {
+namespace {
+
+core::Points random_cloud(std::int64_t n, float extent, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, extent);
+  core::Points p(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) p.row(i) << u(rng), u(rng), u(rng);
+  return p;
+}
+
+TEST(PointIndex, NearestAndWithinMatchBruteForce) {
+  const core::Points cloud = random_cloud(500, 5.f, 3), queries = random_cloud(50, 5.f, 4);
+  const PointIndex index(cloud);
+  std::vector<std::int64_t> found;
+  for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+    const float query[3] = {queries(q, 0), queries(q, 1), queries(q, 2)};
+    const Eigen::VectorXf d2 = (cloud.rowwise() - queries.row(q)).rowwise().squaredNorm();
+    Eigen::Index best = 0;
+    d2.minCoeff(&best);
+    const PointIndex::Neighbour n = index.nearest(query);
+    EXPECT_EQ(n.index, best);
+    EXPECT_NEAR(n.dist2, d2(best), 1e-5f);
+    index.within(query, 0.8f, found);
+    std::sort(found.begin(), found.end());
+    std::vector<std::int64_t> expected;
+    for (Eigen::Index i = 0; i < cloud.rows(); ++i) {
+      if (d2(i) <= 0.64f) expected.push_back(i);
+    }
+    EXPECT_EQ(found, expected);
+  }
+  const float origin[3] = {0.f, 0.f, 0.f};
+  EXPECT_EQ(PointIndex(core::Points(0, 3)).nearest(origin).index, -1);
+}
+
+// Reference: union-find over every pair within the radius, labelled by the documented rule.
+std::vector<std::int32_t> brute_force_clusters(const core::Points& p, double radius, std::int64_t min_points) {
+  const auto n = static_cast<std::size_t>(p.rows());
+  std::vector<std::size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if ((p.row(static_cast<Eigen::Index>(i)) - p.row(static_cast<Eigen::Index>(j))).squaredNorm() <= radius * radius) {
+        parent[find(i)] = find(j);
+      }
+    }
+  }
+  std::map<std::size_t, std::vector<std::size_t>> components;
+  for (std::size_t i = 0; i < n; ++i) components[find(i)].push_back(i);
+  std::vector<std::vector<std::size_t>> sorted;
+  for (auto& [root, members] : components) sorted.push_back(members);
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return a.size() != b.size() ? a.size() > b.size() : a.front() < b.front();
+  });
+  std::vector<std::int32_t> labels(n, -1);
+  for (std::size_t c = 0; c < sorted.size(); ++c) {
+    if (static_cast<std::int64_t>(sorted[c].size()) < min_points) break;
+    for (std::size_t i : sorted[c]) labels[i] = static_cast<std::int32_t>(c);
+  }
+  return labels;
+}
+
+TEST(EuclideanClusters, MatchUnionFindOverAllPairs) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const core::Points cloud = random_cloud(600, 10.f, seed);
+    for (double radius : {0.6, 1.0}) {
+      EXPECT_EQ(euclidean_clusters(cloud, radius, 4), brute_force_clusters(cloud, radius, 4))
+          << "seed " << seed << " radius " << radius;
+    }
+  }
+  EXPECT_TRUE(euclidean_clusters(core::Points(0, 3), 0.5, 1).empty());
+}
+
+// Points on the faces of an axis-aligned box [lo, hi] normal to the first `axes` axes (2: the vertical faces, what
+// a LiDAR sees of a car), drawn by the sampling seed.
+core::Points box_surface(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, std::int64_t n, std::uint64_t seed,
+                         int axes = 3) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  core::Points p(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) {
+    Eigen::Vector3f x = lo + (hi - lo).cwiseProduct(Eigen::Vector3f(u(rng), u(rng), u(rng)));
+    const int axis = static_cast<int>(i % axes);
+    x(axis) = (i / 3) % 2 ? hi(axis) : lo(axis);
+    p.row(i) = x.transpose();
+  }
+  return p;
+}
+
+TEST(ClusterRefinement, RecoversAMovingObjectAndSilencesNoiseOnStaticStructure) {
+  // Frame 1: a static wall and a car-sized box 4 m away; frame 2: both sampled afresh, the box moved.
+  const Eigen::Vector3f wall_lo(-6.f, 5.f, 0.f), wall_hi(6.f, 5.4f, 2.5f);
+  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
+  const RigidMotion car_motion = test::yaw_motion(0.03f, Eigen::Vector3f(0.6f, 0.5f, 0.f));
+  const core::Points wall1 = box_surface(wall_lo, wall_hi, 3000, 1), car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
+  const core::Points wall2 = box_surface(wall_lo, wall_hi, 3000, 3);
+  const core::Points car2 = car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2));
+  core::Points pos1(4500, 3), pos2(4500, 3);
+  pos1 << wall1, car1;
+  pos2 << wall2, car2;
+  // The estimate: zero flow plus 5 cm of noise on every point.
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> noise(0.f, 0.05f);
+  core::Points flow(4500, 3);
+  for (Eigen::Index i = 0; i < flow.rows(); ++i) flow.row(i) << noise(rng), noise(rng), noise(rng);
+
+  ClusterRefinementStats stats;
+  const core::Points refined = refine_flow_by_clusters(pos1, flow, pos2, {}, &stats);
+  EXPECT_EQ(stats.clusters, 2);
+  EXPECT_EQ(stats.points_refined, 4500);
+  const core::Points truth_car = car_motion.apply(car1) - car1;
+  const double car_error = (refined.bottomRows(1500) - truth_car).rowwise().norm().mean();
+  const double wall_error = refined.topRows(3000).rowwise().norm().mean();
+  const double noisy_error = flow.topRows(3000).rowwise().norm().mean();
+  EXPECT_LT(car_error, 0.03);   // zero flow's error there is about 0.8 m
+  EXPECT_LT(wall_error, 0.01);  // the noise alone is about 0.08 m
+  EXPECT_GT(noisy_error, 0.07);
+  EXPECT_GE(stats.icp_chosen, 1);
+}
+
+TEST(ClusterRefinement, KeepsPointsOutsideClustersAndRejectsMismatchedSizes) {
+  // Two isolated points (too small to form a cluster) keep their flow; an empty frame 2 changes nothing.
+  core::Points pos1(2, 3), flow(2, 3);
+  pos1 << 0, 0, 0, 10, 0, 0;
+  flow << 0.1f, 0, 0, 0, 0.2f, 0;
+  const core::Points pos2 = pos1;
+  EXPECT_TRUE(refine_flow_by_clusters(pos1, flow, pos2).isApprox(flow));
+  EXPECT_TRUE(refine_flow_by_clusters(pos1, flow, core::Points(0, 3)).isApprox(flow));
+  EXPECT_THROW(refine_flow_by_clusters(pos1, core::Points(1, 3), pos2), core::Error);
+}
+
+}  // namespace
+}  // namespace sceneflow::registration
