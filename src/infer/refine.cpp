@@ -39,7 +39,8 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
   registration::ClusterRefinementStats stats;
   const core::Points refined =
       registration::refine_flow_by_clusters(core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),
-                                            core::select_rows(pair.pos2, rows2), options.clusters, &stats);
+                                            core::select_rows(pair.pos2, rows2), options.clusters, &stats,
+                                            prediction.ego_motion ? &*prediction.ego_motion : nullptr);
   for (std::size_t k = 0; k < rows1.size(); ++k) prediction.flow.row(rows1[k]) = refined.row(static_cast<Eigen::Index>(k));
   return stats;
 }

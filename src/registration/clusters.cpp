@@ -67,7 +67,8 @@ double capped_mean_distance(const core::Points& moved, const PointIndex& target,
 }  // namespace
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
-                                     const ClusterRefinementOptions& options, ClusterRefinementStats* stats) {
+                                     const ClusterRefinementOptions& options, ClusterRefinementStats* stats,
+                                     const RigidMotion* ego_motion) {
   if (pos1.rows() != flow.rows()) throw core::Error("cluster refinement: points and flow differ in size");
   ClusterRefinementStats local;
   core::Points refined = flow;
@@ -90,17 +91,29 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
     const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);
     const double icp_score = capped_mean_distance(icp.apply(source), target, options.score_cap);
-    // On static structure the sampling of a sweep moves with the sensor, so ICP can slide a cluster a little
-    // and still lower its distance to frame 2: only a large gain (a cluster the fit leaves far from its
-    // counterpart) counts as explaining it better.
-    const bool use_icp = icp_score <= options.icp_ratio * fit_score;
-    const RigidMotion& chosen = use_icp ? icp : fit;
-    const core::Points displaced = chosen.apply(source) - source;
+    // On static structure the sampling of a sweep moves with the sensor, so ICP (or a noisy estimate) can
+    // slide a cluster a little and still lower its distance to frame 2: only a large gain over the default
+    // (the ego motion where known, else the fit) counts as explaining the cluster better.
+    const RigidMotion* chosen = &fit;
+    bool use_icp = false;
+    if (ego_motion) {
+      const double ego_score = capped_mean_distance(ego_motion->apply(source), target, options.score_cap);
+      use_icp = icp_score < fit_score;
+      if (std::min(fit_score, icp_score) > options.icp_ratio * ego_score) {
+        chosen = ego_motion;
+        use_icp = false;
+      }
+    } else {
+      use_icp = icp_score <= options.icp_ratio * fit_score;
+    }
+    if (use_icp) chosen = &icp;
+    const core::Points displaced = chosen->apply(source) - source;
     for (std::size_t k = 0; k < rows.size(); ++k) {
       refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
     }
     ++local.clusters;
     local.icp_chosen += use_icp ? 1 : 0;
+    local.ego_kept += chosen == ego_motion ? 1 : 0;
     local.points_refined += static_cast<std::int64_t>(rows.size());
   }
   if (stats) *stats = local;

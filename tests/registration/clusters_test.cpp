@@ -133,6 +133,14 @@ TEST(ClusterRefinement, RecoversAMovingObjectAndSilencesNoiseOnStaticStructure) 
   EXPECT_LT(wall_error, 0.01);  // the noise alone is about 0.08 m
   EXPECT_GT(noisy_error, 0.07);
   EXPECT_GE(stats.icp_chosen, 1);
+
+  // Told the ego motion the estimate was made under (here none: the identity), static structure keeps it
+  // exactly, while the moving object still gets its own motion.
+  const RigidMotion ego;
+  const core::Points with_ego = refine_flow_by_clusters(pos1, flow, pos2, {}, &stats, &ego);
+  EXPECT_EQ(stats.ego_kept, 1);
+  EXPECT_LT(with_ego.topRows(3000).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_LT((with_ego.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
 }
 
 TEST(ClusterRefinement, KeepsPointsOutsideClustersAndRejectsMismatchedSizes) {

@@ -35,14 +35,18 @@ struct ClusterRefinementOptions {
 struct ClusterRefinementStats {
   std::int64_t clusters = 0;       ///< clusters refined
   std::int64_t icp_chosen = 0;     ///< of which ICP's motion explained the cluster better than the fit
+  std::int64_t ego_kept = 0;       ///< of which kept the ego motion (only with one)
   std::int64_t points_refined = 0;  ///< points in refined clusters
 };
 
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
 /// `pos2` [M,3] (non-ground frame-2 points): every point of a cluster gets the cluster's rigid motion, points
-/// outside clusters keep their flow. Throws core::Error when pos1 and flow differ in size.
+/// outside clusters keep their flow. With an `ego_motion` (the sensor's motion the estimate was made under),
+/// that motion is each cluster's default, and the better of the fit and ICP replaces it only where it cuts the
+/// score to at most icp_ratio of the ego motion's: static structure then keeps the ego motion exactly, whatever
+/// noise the estimate had there. Throws core::Error when pos1 and flow differ in size.
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options = {},
-                                     ClusterRefinementStats* stats = nullptr);
+                                     ClusterRefinementStats* stats = nullptr, const RigidMotion* ego_motion = nullptr);
 
 }  // namespace sceneflow::registration
