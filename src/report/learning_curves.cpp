@@ -49,6 +49,7 @@ void write_learning_curves(const std::vector<std::string>& run_dirs, const std::
   spec.x_label = x_axis == "step" ? "training step" : "training time (min, this run's own compute)";
   spec.y_label = metric == "epe" ? "EPE3D (m)" : metric;
   spec.y_min = 0.0;
+  spec.legend_headroom = true;
   std::vector<viz::Series> zero_levels;
   for (std::size_t r = 0; r < run_dirs.size(); ++r) {
     const std::vector<CurvePoint> curve = read_learning_curve(run_dirs[r], metric);

@@ -138,10 +138,18 @@ void write_plot_png(const PlotSpec& spec, const std::string& path) {
   if (spec.y_min) yr.add(*spec.y_min, spec.log_y);
   pad(xr, spec.log_x);
   pad(yr, spec.log_y, spec.y_min);
+  const double left = 90, right = 30, top = spec.title.empty() ? 30 : 60, bottom = 75;
+  if (spec.legend_headroom && !spec.log_y) {
+    std::size_t rows = 0;
+    for (const auto& s : spec.series) rows += s.label.empty() ? 0 : 1;
+    // The legend box is 22 px a row + 10, drawn 10 px below the top of the plot area.
+    const double plot_height = spec.height - top - bottom;
+    const double share = std::min(0.8, (22.0 * static_cast<double>(rows) + 30.0) / plot_height);
+    if (rows > 0) yr.hi = yr.lo + (yr.hi - yr.lo) / (1.0 - share);
+  }
 
   auto [surface, context] = detail::make_canvas(spec.width, spec.height);
   cairo_t* cr = context.get();
-  const double left = 90, right = 30, top = spec.title.empty() ? 30 : 60, bottom = 75;
   const Axis ax{xr.lo, xr.hi, spec.log_x, left, spec.width - right};
   const Axis ay{yr.lo, yr.hi, spec.log_y, spec.height - bottom, top};
 

@@ -66,6 +66,30 @@ TEST(WritePlotPng, WritesImageOfRequestedSizeWithTheSeriesColour) {
   EXPECT_LT(p.rgb[1], 100);
 }
 
+TEST(WritePlotPng, LegendHeadroomLiftsTheAxisAboveTheData) {
+  // A red bar from 0 to 1 across the whole range: without headroom its top nearly reaches the top of the plot
+  // area (y 60 to 225 here); with it the axis rises until the legend's row fits above the bar.
+  PlotSpec spec;
+  spec.title = "t";
+  spec.width = 400;
+  spec.height = 300;
+  Series bars;
+  bars.label = "share";
+  bars.style = SeriesStyle::kBars;
+  bars.x_edges = {0, 1};
+  bars.y = {1};
+  bars.colour = Rgb{255, 0, 0};
+  spec.series.push_back(bars);
+  const std::string plain = temp_png("no_headroom"), lifted = temp_png("headroom");
+  write_plot_png(spec, plain);
+  spec.legend_headroom = true;
+  write_plot_png(spec, lifted);
+  const int x = 150, y = 60 + 165 / 5;  // left of the legend, a fifth of the way down the plot area
+  EXPECT_GT(read_pixel(plain, x, y).rgb[0], 200);
+  EXPECT_LT(read_pixel(plain, x, y).rgb[1], 100);
+  EXPECT_GT(read_pixel(lifted, x, y).rgb[1], 200);  // white above the bar
+}
+
 TEST(WritePlotPng, DrawsBandsLinesAndLogAxes) {
   PlotSpec spec;
   spec.log_x = true;

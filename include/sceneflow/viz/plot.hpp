@@ -32,6 +32,8 @@ struct PlotSpec {
   bool log_x = false;
   bool log_y = false;
   std::optional<double> y_min;  ///< fixes the lower end of the y axis (e.g. 0)
+  /// Raises the top of a linear y axis so that the legend (top right) sits above every data point.
+  bool legend_headroom = false;
   std::vector<Series> series;
   int width = 960;
   int height = 600;
