@@ -42,11 +42,10 @@ TEST(LinearTicks, AreNiceStepsCoveringTheRange) {
   EXPECT_LE(t.back(), 17);
 }
 
-TEST(WritePlotPng, WritesImageOfRequestedSizeWithTheSeriesColour) {
+// A 400 x 300 plot of one red bar from 0 to 1 across the whole x range.
+PlotSpec red_bar_plot(const std::string& title) {
   PlotSpec spec;
-  spec.title = "EPE against flow magnitude";
-  spec.x_label = "flow magnitude (m)";
-  spec.y_label = "EPE (m)";
+  spec.title = title;
   spec.width = 400;
   spec.height = 300;
   Series bars;
@@ -56,6 +55,13 @@ TEST(WritePlotPng, WritesImageOfRequestedSizeWithTheSeriesColour) {
   bars.y = {1};
   bars.colour = Rgb{255, 0, 0};
   spec.series.push_back(bars);
+  return spec;
+}
+
+TEST(WritePlotPng, WritesImageOfRequestedSizeWithTheSeriesColour) {
+  PlotSpec spec = red_bar_plot("EPE against flow magnitude");
+  spec.x_label = "flow magnitude (m)";
+  spec.y_label = "EPE (m)";
   const std::string path = temp_png("bars");
   write_plot_png(spec, path);
   // One bar filling the whole x range from 0 to the top: the plot's centre is (blended) red.
@@ -69,17 +75,7 @@ TEST(WritePlotPng, WritesImageOfRequestedSizeWithTheSeriesColour) {
 TEST(WritePlotPng, LegendHeadroomLiftsTheAxisAboveTheData) {
   // A red bar from 0 to 1 across the whole range: without headroom its top nearly reaches the top of the plot
   // area (y 60 to 225 here); with it the axis rises until the legend's row fits above the bar.
-  PlotSpec spec;
-  spec.title = "t";
-  spec.width = 400;
-  spec.height = 300;
-  Series bars;
-  bars.label = "share";
-  bars.style = SeriesStyle::kBars;
-  bars.x_edges = {0, 1};
-  bars.y = {1};
-  bars.colour = Rgb{255, 0, 0};
-  spec.series.push_back(bars);
+  PlotSpec spec = red_bar_plot("t");
   const std::string plain = temp_png("no_headroom"), lifted = temp_png("headroom");
   write_plot_png(spec, plain);
   spec.legend_headroom = true;
