@@ -1,8 +1,10 @@
 // `sceneflow eval`: the standard scene-flow metrics of a model (and of the zero-flow and ICP baselines) over a
-// labeled dataset, per point and per scene, all / moving / static points; a table and optionally JSON.
+// labeled dataset, per point and per scene, all / moving / static points, three-way EPE; a table and optionally JSON.
 
 #include <fmt/core.h>
 
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -56,6 +58,39 @@ struct Method {
   std::string kind;
   eval::Predictor predictor;
 };
+
+std::string epe_or_dash(const metrics::FlowErrorSums& s) { return s.count > 0 ? fmt::format("{:.4f}", s.epe()) : "-"; }
+
+std::string three_way_or_dash(const eval::ThreeWaySums& s) {
+  const double e = s.epe();
+  return std::isnan(e) ? "-" : fmt::format("{:.4f}", e);
+}
+
+// The Argoverse 2 challenge's three-way EPE of every method whose pairs carry foreground labels.
+// with each method's wall time per pair (reading the file and scoring included).
+void print_three_way(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
+                     const std::vector<double>& seconds_per_pair, const eval::ThreeWayOptions& o) {
+  bool any = false;
+  for (const auto& r : results) any = any || r.three_way_scenes > 0;
+  if (!any) return;
+  fmt::print("three-way EPE (m): |x|, |y| <= {} m (close: {} m), dynamic at >= {} m/s of own motion; FD/FS/BS = "
+             "foreground dynamic / foreground static / background static, BD not scored\n",
+             o.range, o.close_range, o.dynamic_speed);
+  fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8}\n", "", "3-way", "FD",
+             "FS", "BS", "close", "close FD", "FD pts", "FS pts", "BS pts", "BD pts", "s/pair");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.three_way_scenes == 0) continue;
+    const eval::ThreeWaySums& f = r.three_way.full;
+    const std::string name = methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
+    fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8.3f}\n", name,
+               three_way_or_dash(f),
+               epe_or_dash(f.foreground_dynamic), epe_or_dash(f.foreground_static), epe_or_dash(f.background_static),
+               three_way_or_dash(r.three_way.close), epe_or_dash(r.three_way.close.foreground_dynamic),
+               f.foreground_dynamic.count, f.foreground_static.count, f.background_static.count,
+               f.background_dynamic.count, seconds_per_pair[i]);
+  }
+}
 
 // "auto": the stored ground mask when the dataset has one (the paper's pre-processing), else none.
 data::GroundRemovalOptions ground_options(const EvalArgs& a, const std::string& first_file) {
@@ -174,13 +209,18 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
   std::vector<eval::EvalResult> results;
+  std::vector<double> seconds_per_pair;
   for (const Method& m : methods) {
     ProgressDisplay progress("eval " + short_name(m.name), global);
+    const auto start = std::chrono::steady_clock::now();
     results.push_back(eval::evaluate(files, m.predictor, options, progress.callback()));
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+    seconds_per_pair.push_back(elapsed.count() / static_cast<double>(files.size()));
     progress.finish();
     nlohmann::json j = results.back().to_json(a.per_scene || !a.json.empty());
     j["name"] = m.name;
     j["kind"] = m.kind;
+    j["seconds_per_pair"] = seconds_per_pair.back();
     out["methods"].push_back(j);
   }
 
@@ -197,6 +237,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       print_row("", "static", r.statics);
     }
   }
+  print_three_way(methods, results, seconds_per_pair, options.three_way);
   if (a.per_scene) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
       for (const auto& s : results[i].scenes) {

@@ -163,6 +163,10 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
                       {"all", all.to_json()},
                       {"moving", moving.to_json()},
                       {"static", statics.to_json()}};
+  if (three_way_scenes > 0) {
+    j["three_way"] = three_way.to_json();
+    j["three_way"]["scenes"] = three_way_scenes;
+  }
   if (with_scenes) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& s : scenes) {
@@ -171,6 +175,7 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
                       {"all", sums_to_json(s.all)},
                       {"moving", sums_to_json(s.moving)},
                       {"static", sums_to_json(s.statics)}});
+      if (s.three_way) list.back()["three_way"] = s.three_way->to_json();
     }
     j["per_scene"] = list;
   }
@@ -199,6 +204,7 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
     scene.moving = metrics::flow_error_sums(p.flow, *pair.flow, &moving);
     scene.statics = metrics::flow_error_sums(p.flow, *pair.flow, &statics);
   }
+  scene.three_way = three_way_sums(pair, p.flow, scored, options.three_way);
   return scene;
 }
 
@@ -210,6 +216,10 @@ EvalResult summarise(std::vector<SceneResult> scenes) {
       ++r.split_scenes;
       add_scene(r.moving, s.moving);
       add_scene(r.statics, s.statics);
+    }
+    if (s.three_way) {
+      ++r.three_way_scenes;
+      r.three_way.add(*s.three_way);
     }
   }
   finish(r.all);

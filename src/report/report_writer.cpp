@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numeric>
 #include <sstream>
 
@@ -84,9 +85,15 @@ struct Metric {
 };
 const Metric kMetrics[] = {{"EPE3D (m)", "all", "epe", false},         {"ACC(0.05)", "all", "acc_strict", true},
                            {"ACC(0.1)", "all", "acc_relaxed", true},   {"Outliers", "all", "outliers", true},
-                           {"EPE moving (m)", "moving", "epe", false}, {"EPE static (m)", "static", "epe", false}};
+                           {"EPE moving (m)", "moving", "epe", false}, {"EPE static (m)", "static", "epe", false},
+                           {"EPE 3-way (m)", "three_way", "epe_3way", false}};
 
 double value(const json& eval, const Metric& m) {
+  if (std::string(m.subset) == "three_way") {  // eval/three_way.hpp; absent without foreground labels
+    const auto it = eval.find("three_way");
+    if (it == eval.end() || it->at("full").at(m.key).is_null()) return std::nan("");
+    return it->at("full").at(m.key).get<double>();
+  }
   const json& node = eval.at(m.subset).at("per_point");
   if (node.value("points", 0) == 0) return std::nan("");
   return node.at(m.key).get<double>();
@@ -125,8 +132,11 @@ struct Row {
 
 std::string markdown_table(const ReportInputs& in, const std::vector<Row>& rows, json& out) {
   std::ostringstream md;
-  md << "| Training | EPE3D (m) | ACC(0.05) | ACC(0.1) | Outliers | EPE moving (m) | EPE static (m) | paper: EPE / ACC(0.05) / ACC(0.1) |\n";
-  md << "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md << "| Training";
+  for (const Metric& m : kMetrics) md << " | " << m.label;
+  md << " | paper: EPE / ACC(0.05) / ACC(0.1) |\n|";
+  for (std::size_t i = 0; i < std::size(kMetrics) + 2; ++i) md << " --- |";
+  md << "\n";
   for (const Row& r : rows) {
     md << "| " << r.label;
     json jr = {{"label", r.label}, {"models", r.keys}};

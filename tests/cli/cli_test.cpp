@@ -223,8 +223,11 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
 TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const std::string dir = temp_dir("eval_refine");
   std::filesystem::create_directories(dir + "/data");
-  // Every point moves by the same 0.5 m: the clusters' ICP finds it from zero flow.
-  io::write_kitti_sceneflow(dir + "/data/000000.npz", labeled_pair(3000, 9));
+  // Every point moves by the same 0.5 m: the clusters' ICP finds it from zero flow. All of it is a "car"
+  // (class 7) that moves with the sensor, so the three-way split puts every point in foreground-static.
+  core::FramePair pair = labeled_pair(3000, 9);
+  pair.labels["class"].assign(3000, 7);
+  io::write_kitti_sceneflow(dir + "/data/000000.npz", pair);
   const CliRun r = run("eval " + dir + "/data --baseline zero --refine none --refine clusters --json " + dir +
                        "/eval.json");
   ASSERT_EQ(r.code, 0) << r.output;
@@ -236,6 +239,12 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const double refined = j["methods"][1]["all"]["per_point"]["epe"].get<double>();
   EXPECT_NEAR(plain, 0.5, 1e-4);
   EXPECT_LT(refined, 0.05) << r.output;
+  EXPECT_NE(r.output.find("three-way EPE"), std::string::npos) << r.output;
+  const nlohmann::json& three_way = j["methods"][0]["three_way"]["full"];
+  EXPECT_EQ(three_way["foreground_static"]["points"].get<int>(), j["methods"][0]["all"]["per_point"]["points"].get<int>());
+  EXPECT_TRUE(three_way["foreground_dynamic"]["epe"].is_null());
+  EXPECT_NEAR(three_way["epe_3way"].get<double>(), 0.5, 1e-4);
+  EXPECT_GT(j["methods"][1]["seconds_per_pair"].get<double>(), 0.0);
 
   const CliRun bad = run("eval " + dir + "/data --baseline zero --refine magic");
   EXPECT_EQ(bad.code, 2) << bad.output;

@@ -2,4 +2,5 @@ sceneflow_add_test_suite(test_eval
   SOURCES
     moving_points_test.cpp
     evaluate_test.cpp
+    three_way_test.cpp
   LIBS sceneflow::eval sceneflow::io sceneflow::nn torch)

@@ -1,17 +1,19 @@
 #pragma once
 /// Scene-flow evaluation over a labeled dataset: EPE3D, ACC(0.05), ACC(0.1) and Outliers, per point over the
 /// whole set (the paper's way) and as per-scene means, for all scored points and split into moving and static
-/// ones; with a model under an inference protocol, or a trivial baseline (zero flow, ICP rigid motion).
+/// ones, and the three-way EPE of the Argoverse 2 challenge (three_way.hpp); with a model under an inference protocol, or a trivial baseline (zero flow, ICP rigid motion).
 
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/core/progress.hpp"
 #include "sceneflow/eval/moving_points.hpp"
+#include "sceneflow/eval/three_way.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
@@ -63,17 +65,21 @@ struct SceneResult {
   std::string name;
   metrics::FlowErrorSums all, moving, statics;
   MotionSource motion = MotionSource::kNone;
+  std::optional<ThreeWayResult> three_way;  ///< when the pair has foreground labels (three_way.hpp)
 };
 
 struct EvalOptions {
   float moving_threshold = 0.05f;  ///< m; see moving_points()
   bool drop_non_finite = false;
+  ThreeWayOptions three_way;
 };
 
 struct EvalResult {
   std::vector<SceneResult> scenes;
   SubsetSummary all, moving, statics;
   std::int64_t split_scenes = 0;  ///< scenes with a moving/static split
+  ThreeWayResult three_way;       ///< point-weighted over the scenes that have one
+  std::int64_t three_way_scenes = 0;
 
   nlohmann::json to_json(bool with_scenes = true) const;
 };

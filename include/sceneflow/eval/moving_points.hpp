@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/registration/rigid_motion.hpp"
 
 namespace sceneflow::eval {
 
@@ -28,6 +29,12 @@ struct MovingMask {
 /// pos1 -> pos1 + flow over the points not excluded by `exclude` (e.g. ground), refitted twice on the points
 /// whose flow lies within `threshold` (m) of it; a point is moving when its flow differs from the ego flow by
 /// more than `threshold`. Without flow or labels: source kNone and an empty mask.
+/// The rigid motion that most of the points follow under the ground-truth flow: fitted (least squares) to
+/// pos1 -> pos1 + flow over the points not excluded by `exclude`, refitted twice on the points whose flow lies
+/// within `threshold` (m) of it. Empty without flow or with fewer than 3 points to fit.
+std::optional<registration::RigidMotion> fitted_ego_motion(const core::FramePair& pair, float threshold = 0.05f,
+                                                           const std::vector<std::uint8_t>* exclude = nullptr);
+
 MovingMask moving_points(const core::FramePair& pair, float threshold = 0.05f,
                          const std::vector<std::uint8_t>* exclude = nullptr);
 
