@@ -8,6 +8,7 @@
 #include <string>
 
 #include "sceneflow/core/progress.hpp"
+#include "sceneflow/infer/test_time.hpp"
 
 namespace sceneflow::cli {
 
@@ -29,6 +30,9 @@ std::string checked_device(const GlobalOptions& options);
 /// --max-range and --fov: the network's input domain (infer::InferenceOptions::max_range_m / fov_deg), shared by
 /// the commands that run a model.
 void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_deg);
+
+/// --tto-steps, --tto-lr, --tto-batch: the test-time optimisation of `--refine tto` (infer/test_time.hpp).
+void add_test_time_options(CLI::App* cmd, infer::TestTimeOptions& tto);
 
 /// A one-line progress display on stderr: "label  37/120  4.1/s  ETA 0:20".
 /// Shown only on a terminal (or with --progress), never with --quiet.

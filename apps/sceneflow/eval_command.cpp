@@ -30,6 +30,7 @@ struct EvalArgs {
   std::vector<std::string> baselines;
   std::vector<std::string> ego_motions;
   std::vector<std::string> refinements;
+  infer::TestTimeOptions tto;
   double max_range = 0.0;
   double fov = 360.0;
   std::string mean_flow_from;
@@ -57,6 +58,8 @@ struct Method {
   std::string name;
   std::string kind;
   eval::Predictor predictor;
+  nn::FlowNet3D model{nullptr};      // for the refinements that fine-tune the network
+  infer::InferenceOptions inference;  // and how it runs
 };
 
 std::string epe_or_dash(const metrics::FlowErrorSums& s) { return s.count > 0 ? fmt::format("{:.4f}", s.epe()) : "-"; }
@@ -158,7 +161,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       infer::InferenceOptions options = inference;
       options.ego.source = registration::parse_ego_motion(ego, "--ego-motion");
       const std::string name = ego == "none" ? path : path + " [ego " + ego + "]";
-      methods.push_back({name, "model", eval::model_predictor(model, options)});
+      methods.push_back({name, "model", eval::model_predictor(model, options), model, options});
     }
   }
   for (const std::string& b : a.baselines) {
@@ -180,16 +183,29 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     }
   }
   // Every method under every refinement asked for; "none" keeps the method as it is.
+  // tto fine-tunes a network, so it refines the models only.
+  for (const std::string& r : a.refinements) {
+    if (infer::uses_test_time(infer::parse_refinement(r, "--refine")) && a.models.empty()) {
+      throw CLI::ValidationError("--refine", r + " fine-tunes a network: give a --model");
+    }
+  }
   if (!a.refinements.empty()) {
     std::vector<Method> refined;
     for (const Method& m : methods) {
       for (const std::string& r : a.refinements) {
         infer::RefineOptions refine;
         refine.method = infer::parse_refinement(r, "--refine");
+        refine.tto = a.tto;
+        const std::string name = m.name + " [refine " + r + "]";
         if (refine.method == infer::Refinement::kNone) {
           refined.push_back(m);
-        } else {
-          refined.push_back({m.name + " [refine " + r + "]", m.kind, eval::refined_predictor(m.predictor, ground, refine)});
+        } else if (!infer::uses_test_time(refine.method)) {
+          refined.push_back({name, m.kind, eval::refined_predictor(m.predictor, ground, refine), m.model, m.inference});
+        } else if (m.model) {
+          eval::Predictor p = [model = m.model, options = m.inference, refine](const core::FramePair& pair) mutable {
+            return infer::predict_refined(model, pair, options, refine);
+          };
+          refined.push_back({name, m.kind, std::move(p), m.model, m.inference});
         }
       }
     }
@@ -278,8 +294,10 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--refine", a->refinements,
                   "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
                   "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "
-                  "the cluster into frame 2 where that explains it better)")
-      ->check(CLI::IsMember({"none", "clusters"}));
+                  "the cluster into frame 2 where that explains it better), tto (models only: a copy of the network "
+                  "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters")
+      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}));
+  add_test_time_options(cmd, a->tto);
   cmd->add_option("--protocol", a->protocol,
                   "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
                   "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "

@@ -42,6 +42,7 @@ struct InferArgs {
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
   std::string refine = "none";
+  infer::TestTimeOptions tto;
   double max_range = 0.0;
   double fov = 360.0;
   std::uint64_t seed = 0;
@@ -118,15 +119,14 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
 // The network's flow, refined per pair when --refine asks for it.
 infer::FlowPrediction predict(nn::FlowNet3D& model, const core::FramePair& pair, const infer::InferenceOptions& options,
                               const infer::RefineOptions& refine) {
-  infer::FlowPrediction p = infer::predict_flow(model, pair, options);
-  infer::refine_prediction(pair, p, options.ground, refine);
-  return p;
+  return infer::predict_refined(model, pair, options, refine);
 }
 
 void run_infer(const InferArgs& a, const GlobalOptions& global) {
   const infer::InferenceOptions options = inference_options(a, global);
   infer::RefineOptions refine;
   refine.method = infer::parse_refinement(a.refine, "--refine");
+  refine.tto = a.tto;
   const bool batch = a.inputs.size() == 1 && fs::is_directory(a.inputs[0]);
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
@@ -248,11 +248,13 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
   cmd->add_option("--refine", a->refine,
-                  "Per-pair refinement of the network's flow: none, or clusters (one rigid motion per Euclidean "
+                  "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "
                   "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "
-                  "that explains it better)")
-      ->check(CLI::IsMember({"none", "clusters"}))
+                  "that explains it better); tto (a copy of the network fine-tuned on the pair by the paper's "
+                  "self-supervised losses, --tto-steps); tto+clusters (both)")
+      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}))
       ->capture_default_str();
+  add_test_time_options(cmd, a->tto);
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->add_option("--render", a->render,

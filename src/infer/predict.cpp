@@ -227,46 +227,58 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
 
 }  // namespace
 
-FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options) {
+NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options) {
   if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
   if (options.num_points <= 0) throw core::ConfigError("num_points", "must be positive");
-  model->eval();
-  at::NoGradGuard no_grad;
-  model->to(c10::Device(options.device));
-
   const auto find = [](const auto& labels) {
     const auto it = labels.find("ground");
     return it == labels.end() ? nullptr : &it->second;
   };
-  const data::Indices keep1 = data::non_ground(pair.pos1, options.ground, find(pair.labels));
-  const data::Indices keep2 = data::non_ground(pair.pos2, options.ground, find(pair.labels2));
-  if (keep1.empty() || keep2.empty()) throw core::Error("inference: no points left after ground removal");
-  const core::Points all1 = core::select_rows(pair.pos1, keep1);
-  core::Points all2 = core::select_rows(pair.pos2, keep2);
-  const bool compensated = options.ego.source != registration::EgoMotion::kNone;
-  registration::RigidMotion ego;
-  if (compensated) {
+  NetworkInput in;
+  in.keep1 = data::non_ground(pair.pos1, options.ground, find(pair.labels));
+  in.keep2 = data::non_ground(pair.pos2, options.ground, find(pair.labels2));
+  if (in.keep1.empty() || in.keep2.empty()) throw core::Error("inference: no points left after ground removal");
+  const core::Points all1 = core::select_rows(pair.pos1, in.keep1);
+  core::Points all2 = core::select_rows(pair.pos2, in.keep2);
+  if (options.ego.source != registration::EgoMotion::kNone) {
     // Registered on every non-ground point, whatever range the network covers.
-    ego = registration::estimate_ego_motion(pair, all1, all2, options.ego);
-    all2 = ego.inverse().apply(all2);
+    in.ego = registration::estimate_ego_motion(pair, all1, all2, options.ego);
+    all2 = in.ego->inverse().apply(all2);
   }
   // The network's domain: points within max_range_m and fov_deg (frame 2 in frame-1 coordinates when
   // compensated); the other non-ground points get the flow the ground gets.
-  const Indices domain1 = in_domain(all1, options), domain2 = in_domain(all2, options);
-  if (domain1.empty() || domain2.empty()) {
+  in.domain1 = in_domain(all1, options);
+  in.domain2 = in_domain(all2, options);
+  if (in.domain1.empty() || in.domain2.empty()) {
     throw core::Error("inference: no point of a frame lies within the network's range and field of view");
   }
-  core::Points pos1 = core::select_rows(all1, domain1);
-  core::Points pos2 = core::select_rows(all2, domain2);
-  const core::Points uncentred1 = pos1;
-  const Eigen::Vector3f offset = -data::centroid(pos1);
-  data::translate(pos1, offset);
-  data::translate(pos2, offset);
+  in.pos1 = core::select_rows(all1, in.domain1);
+  in.pos2 = core::select_rows(all2, in.domain2);
+  in.uncentred1 = in.pos1;
+  const Eigen::Vector3f offset = -data::centroid(in.pos1);
+  data::translate(in.pos1, offset);
+  data::translate(in.pos2, offset);
+  return in;
+}
+
+FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options) {
+  return predict_flow(model, pair, network_input(pair, options), options);
+}
+
+FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const NetworkInput& input,
+                            const InferenceOptions& options) {
+  model->eval();
+  at::NoGradGuard no_grad;
+  model->to(c10::Device(options.device));
+  const data::Indices& keep1 = input.keep1;
+  const data::Indices& domain1 = input.domain1;
+  const bool compensated = input.ego.has_value();
+  const registration::RigidMotion ego = input.ego.value_or(registration::RigidMotion{});
 
   core::Points flow;
   std::vector<std::uint8_t> predicted;
-  predict_centred(model, pos1, pos2, options, flow, predicted);
-  if (compensated) flow = registration::compose_flow(uncentred1, ego, flow);
+  predict_centred(model, input.pos1, input.pos2, options, flow, predicted);
+  if (compensated) flow = registration::compose_flow(input.uncentred1, ego, flow);
 
   FlowPrediction result;
   if (compensated) result.ego_motion = ego;

@@ -7,21 +7,33 @@ namespace sceneflow::infer {
 Refinement parse_refinement(const std::string& text, const std::string& key) {
   if (text == "none") return Refinement::kNone;
   if (text == "clusters") return Refinement::kClusters;
-  throw core::ConfigError(key, "unknown refinement '" + text + "' (expected none or clusters)");
+  if (text == "tto") return Refinement::kTto;
+  if (text == "tto+clusters") return Refinement::kTtoClusters;
+  throw core::ConfigError(key, "unknown refinement '" + text + "' (expected none, clusters, tto or tto+clusters)");
 }
 
 std::string to_string(Refinement refinement) {
   switch (refinement) {
     case Refinement::kNone: return "none";
     case Refinement::kClusters: return "clusters";
+    case Refinement::kTto: return "tto";
+    case Refinement::kTtoClusters: return "tto+clusters";
   }
   return "none";
+}
+
+bool uses_test_time(Refinement refinement) {
+  return refinement == Refinement::kTto || refinement == Refinement::kTtoClusters;
+}
+
+bool uses_clusters(Refinement refinement) {
+  return refinement == Refinement::kClusters || refinement == Refinement::kTtoClusters;
 }
 
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options) {
-  if (options.method == Refinement::kNone) return {};
+  if (!uses_clusters(options.method)) return {};
   const auto n1 = static_cast<std::size_t>(pair.pos1.rows());
   if (prediction.flow.rows() != pair.pos1.rows() || prediction.predicted.size() != n1 ||
       prediction.ground.size() != n1) {
@@ -43,6 +55,14 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
                                             prediction.ego_motion ? &*prediction.ego_motion : nullptr);
   for (std::size_t k = 0; k < rows1.size(); ++k) prediction.flow.row(rows1[k]) = refined.row(static_cast<Eigen::Index>(k));
   return stats;
+}
+
+FlowPrediction predict_refined(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options,
+                               const RefineOptions& refine) {
+  FlowPrediction p = uses_test_time(refine.method) ? predict_flow_test_time(model, pair, options, refine.tto)
+                                                   : predict_flow(model, pair, options);
+  refine_prediction(pair, p, options.ground, refine);
+  return p;
 }
 
 }  // namespace sceneflow::infer

@@ -254,6 +254,21 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const CliRun infer = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --num-points 128 --refine clusters");
   EXPECT_EQ(infer.code, 0) << infer.output;
   EXPECT_NE(infer.output.find("metrics: EPE3D"), std::string::npos) << infer.output;
+
+  // tto fine-tunes the network, so it needs one; with a model it is scored beside the plain prediction.
+  const CliRun no_model = run("eval " + dir + "/data --baseline zero --refine tto");
+  EXPECT_EQ(no_model.code, 2) << no_model.output;
+  EXPECT_NE(no_model.output.find("--model"), std::string::npos) << no_model.output;
+  const CliRun tto = run("eval " + dir + "/data -m " + dir + "/model.pt --num-points 128 --baseline zero --refine none "
+                         "--refine tto+clusters --tto-steps 2 --json " + dir + "/tto.json");
+  ASSERT_EQ(tto.code, 0) << tto.output;
+  std::ifstream tto_in(dir + "/tto.json");
+  const nlohmann::json t = nlohmann::json::parse(tto_in);
+  ASSERT_EQ(t["methods"].size(), 3u);  // the model, the model refined, zero flow (tto refines networks only)
+  EXPECT_EQ(t["methods"][1]["name"], dir + "/model.pt [refine tto+clusters]");
+  const CliRun bad_steps = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --refine tto --tto-lr -1");
+  EXPECT_EQ(bad_steps.code, 2) << bad_steps.output;
+  EXPECT_NE(bad_steps.output.find("--tto-lr"), std::string::npos) << bad_steps.output;
 }
 
 TEST(Cli, CurvesPlotsRunsAndNamesAMissingLog) {

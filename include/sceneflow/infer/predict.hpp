@@ -93,6 +93,25 @@ struct FlowPrediction {
 /// for and the pair has none.
 FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options);
 
+/// What the network sees of a pair under `options`, before any protocol: the non-ground points of both frames,
+/// frame 2 compensated by the ego motion, those within the network's range and field of view, centred on the
+/// mean of frame 1's.
+struct NetworkInput {
+  data::Indices keep1, keep2;      ///< non-ground rows of pair.pos1 / pair.pos2
+  data::Indices domain1, domain2;  ///< rows of keep1 / keep2 within the network's domain
+  core::Points pos1, pos2;         ///< the domain points, centred (frame 2 compensated)
+  core::Points uncentred1;         ///< pos1 before centring
+  std::optional<registration::RigidMotion> ego;  ///< with compensation
+};
+
+/// The input of predict_flow (ground removal, ego motion, domain, centring). Throws as predict_flow does.
+NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options);
+
+/// predict_flow on an input already prepared by network_input(pair, options): e.g. to run several networks, or
+/// one fine-tuned on the pair, without registering the frames again.
+FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const NetworkInput& input,
+                            const InferenceOptions& options);
+
 /// The rigid motion type and its fit live in registration; kept here under their old names.
 using registration::fit_rigid_motion;
 using registration::RigidMotion;

@@ -1,33 +1,45 @@
 #pragma once
-/// Per-pair refinement of a flow estimate, after the network (or a baseline) has produced it: a few more
-/// milliseconds per pair spent on the pair itself. `clusters`: the rigid-cluster refinement of
-/// registration/clusters.hpp on the non-ground points of both frames.
+/// Per-pair refinement of a flow estimate: more time spent on the pair itself. `clusters`: the rigid-cluster
+/// refinement of registration/clusters.hpp on the non-ground points of both frames, after the network (or a
+/// baseline) has produced its flow. `tto`: the network fine-tuned on the pair by the paper's self-supervised
+/// losses before it predicts (test_time.hpp; networks only). `tto+clusters`: both, in that order.
 
 #include <string>
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/infer/predict.hpp"
+#include "sceneflow/infer/test_time.hpp"
 #include "sceneflow/registration/clusters.hpp"
 
 namespace sceneflow::infer {
 
-enum class Refinement { kNone, kClusters };
+enum class Refinement { kNone, kClusters, kTto, kTtoClusters };
 
-/// "none" or "clusters"; anything else is a core::ConfigError naming `key` (the option or config key).
+/// "none", "clusters", "tto" or "tto+clusters"; anything else is a core::ConfigError naming `key` (the option or config key).
 Refinement parse_refinement(const std::string& text, const std::string& key);
 std::string to_string(Refinement refinement);
+/// Whether the refinement fine-tunes the network (so needs one), and whether it ends with the clusters.
+bool uses_test_time(Refinement refinement);
+bool uses_clusters(Refinement refinement);
 
 struct RefineOptions {
   Refinement method = Refinement::kNone;
   registration::ClusterRefinementOptions clusters;
+  TestTimeOptions tto;
 };
 
-/// Refines `prediction` (of `pair`) in place: the predicted non-ground frame-1 points are refined against the
+/// Refines `prediction` (of `pair`) in place by the clusters step of `options` (nothing for none and tto): the
+/// predicted non-ground frame-1 points are refined against the
 /// non-ground frame-2 points, ground removed by `ground` as for the prediction; ground points and points
 /// without a prediction keep their flow. Returns what the clusters refinement did (zeros for none).
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options);
+
+/// The network's flow under `options`, refined by `refine`: fine-tuned on the pair first for tto, then the
+/// clusters step of refine_prediction.
+FlowPrediction predict_refined(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options,
+                               const RefineOptions& refine);
 
 }  // namespace sceneflow::infer
