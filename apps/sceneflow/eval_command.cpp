@@ -31,6 +31,7 @@ struct EvalArgs {
   std::vector<std::string> ego_motions;
   std::vector<std::string> refinements;
   infer::TestTimeOptions tto;
+  infer::NsfpOptions nsfp;
   double max_range = 0.0;
   double fov = 360.0;
   std::string mean_flow_from;
@@ -174,6 +175,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
       methods.push_back({fmt::format("mean flow of {}", short_name(from)), "mean-flow",
                          eval::constant_flow_predictor(ground, mean)});
+    } else if (b == "nsfp") {
+      methods.push_back({"NSFP", "nsfp", eval::nsfp_predictor(ground, a.nsfp)});
     } else if (b == "oracle-translation") {
       methods.push_back({"oracle translation (labels)", "oracle-translation",
                          eval::oracle_translation_predictor(ground)});
@@ -280,10 +283,16 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->required();
   cmd->add_option("--model,-m", a->models, "Model file to evaluate (repeatable)")->check(CLI::ExistingFile);
   cmd->add_option("--baseline", a->baselines,
-                  "Baseline to include (repeatable): zero (zero flow), icp (rigid ICP), mean-flow (the training "
-                  "split's mean flow as a constant), oracle-translation (each scene's own mean flow; uses labels), "
+                  "Baseline to include (repeatable): zero (zero flow), icp (rigid ICP), nsfp (Neural Scene Flow "
+                  "Prior fitted to each pair), mean-flow (the training split's mean flow as a constant), "
+                  "oracle-translation (each scene's own mean flow; uses labels), "
                   "oracle-rigid (the rigid motion fitted to the static points' flow; uses labels)")
-      ->check(CLI::IsMember({"zero", "icp", "mean-flow", "oracle-translation", "oracle-rigid"}));
+      ->check(CLI::IsMember({"zero", "icp", "nsfp", "mean-flow", "oracle-translation", "oracle-rigid"}));
+  cmd->add_option("--nsfp-iterations", a->nsfp.max_iterations,
+                  "Most Adam steps of --baseline nsfp per pair (it stops earlier once the loss has not improved "
+                  "by 1e-4 for 100 steps)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--mean-flow-from", a->mean_flow_from,
                   "Labeled training split whose mean flow --baseline mean-flow uses (default: the dataset's "
                   "sibling folder train/)");

@@ -81,6 +81,20 @@ Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOpti
   };
 }
 
+Predictor nsfp_predictor(data::GroundRemovalOptions ground, infer::NsfpOptions options) {
+  options.validate();
+  return [ground, options](const core::FramePair& pair) {
+    const data::Indices keep1 = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    const data::Indices keep2 = data::non_ground(pair.pos2, ground, find_ground(pair.labels2));
+    if (keep1.empty() || keep2.empty()) throw core::Error("nsfp: no points left after ground removal");
+    infer::FlowPrediction p = full_resolution(pair, keep1);
+    const core::Points flow =
+        infer::nsfp_flow(core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), options);
+    for (std::size_t i = 0; i < keep1.size(); ++i) p.flow.row(keep1[i]) = flow.row(static_cast<Eigen::Index>(i));
+    return p;
+  };
+}
+
 Predictor refined_predictor(Predictor inner, data::GroundRemovalOptions ground, infer::RefineOptions options) {
   return [inner = std::move(inner), ground, options](const core::FramePair& pair) {
     infer::FlowPrediction p = inner(pair);

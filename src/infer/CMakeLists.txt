@@ -2,6 +2,7 @@ add_library(sceneflow_infer
   predict.cpp
   refine.cpp
   test_time.cpp
+  nsfp.cpp
 )
 add_library(sceneflow::infer ALIAS sceneflow_infer)
 sceneflow_target_defaults(sceneflow_infer)

@@ -241,7 +241,8 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   EXPECT_LT(refined, 0.05) << r.output;
   EXPECT_NE(r.output.find("three-way EPE"), std::string::npos) << r.output;
   const nlohmann::json& three_way = j["methods"][0]["three_way"]["full"];
-  EXPECT_EQ(three_way["foreground_static"]["points"].get<int>(), j["methods"][0]["all"]["per_point"]["points"].get<int>());
+  EXPECT_EQ(three_way["foreground_static"]["points"].get<int>(),
+            j["methods"][0]["all"]["per_point"]["points"].get<int>());
   EXPECT_TRUE(three_way["foreground_dynamic"]["epe"].is_null());
   EXPECT_NEAR(three_way["epe_3way"].get<double>(), 0.5, 1e-4);
   EXPECT_GT(j["methods"][1]["seconds_per_pair"].get<double>(), 0.0);
@@ -266,6 +267,9 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const nlohmann::json t = nlohmann::json::parse(tto_in);
   ASSERT_EQ(t["methods"].size(), 3u);  // the model, the model refined, zero flow (tto refines networks only)
   EXPECT_EQ(t["methods"][1]["name"], dir + "/model.pt [refine tto+clusters]");
+  const CliRun nsfp = run("eval " + dir + "/data --baseline nsfp --nsfp-iterations 3");
+  EXPECT_EQ(nsfp.code, 0) << nsfp.output;
+  EXPECT_NE(nsfp.output.find("NSFP"), std::string::npos) << nsfp.output;
   const CliRun bad_steps = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --refine tto --tto-lr -1");
   EXPECT_EQ(bad_steps.code, 2) << bad_steps.output;
   EXPECT_NE(bad_steps.output.find("--tto-lr"), std::string::npos) << bad_steps.output;

@@ -13,8 +13,8 @@
 namespace sceneflow::infer {
 namespace {
 
-// Frame 2 is frame 1 moved by 0.1 m along x, point for point (well below the point spacing, so that the nearest neighbour of
-// each moved point is its own image).
+// Frame 2 is frame 1 moved by 0.1 m along x, point for point (well below the point spacing, so that the
+// nearest neighbour of each moved point is its own image).
 core::FramePair translated_pair(std::int64_t n) {
   std::mt19937_64 rng(4);
   std::uniform_real_distribution<float> u(-3.f, 3.f);

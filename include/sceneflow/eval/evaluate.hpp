@@ -1,7 +1,8 @@
 #pragma once
 /// Scene-flow evaluation over a labeled dataset: EPE3D, ACC(0.05), ACC(0.1) and Outliers, per point over the
 /// whole set (the paper's way) and as per-scene means, for all scored points and split into moving and static
-/// ones, and the three-way EPE of the Argoverse 2 challenge (three_way.hpp); with a model under an inference protocol, or a trivial baseline (zero flow, ICP rigid motion).
+/// ones, and the three-way EPE of the Argoverse 2 challenge (three_way.hpp); with a model under an inference
+/// protocol, a per-pair optimisation (NSFP) or a trivial baseline (zero flow, ICP rigid motion).
 
 #include <cstdint>
 #include <functional>
@@ -14,6 +15,7 @@
 #include "sceneflow/core/progress.hpp"
 #include "sceneflow/eval/moving_points.hpp"
 #include "sceneflow/eval/three_way.hpp"
+#include "sceneflow/infer/nsfp.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
@@ -32,6 +34,10 @@ Predictor zero_flow_predictor(data::GroundRemovalOptions ground);
 /// The rigid motion of point-to-point ICP from the non-ground pos1 onto the non-ground pos2, applied to
 /// every point.
 Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp = {});
+
+/// Neural Scene Flow Prior (infer/nsfp.hpp) fitted to the non-ground points of both frames, every non-ground
+/// point scored at full resolution; ground points are flagged as ground.
+Predictor nsfp_predictor(data::GroundRemovalOptions ground, infer::NsfpOptions options = {});
 
 /// One constant flow for every point (the "mean-flow" reference: a training split's mean flow).
 Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow);

@@ -16,7 +16,8 @@ namespace sceneflow::infer {
 
 enum class Refinement { kNone, kClusters, kTto, kTtoClusters };
 
-/// "none", "clusters", "tto" or "tto+clusters"; anything else is a core::ConfigError naming `key` (the option or config key).
+/// "none", "clusters", "tto" or "tto+clusters"; anything else is a core::ConfigError naming `key` (the option or
+/// config key).
 Refinement parse_refinement(const std::string& text, const std::string& key);
 std::string to_string(Refinement refinement);
 /// Whether the refinement fine-tunes the network (so needs one), and whether it ends with the clusters.
