@@ -71,13 +71,19 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
       ->capture_default_str();
 }
 
-void add_test_time_options(CLI::App* cmd, infer::TestTimeOptions& tto) {
+void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
+  infer::TestTimeOptions& tto = refine.tto;
   cmd->add_option("--tto-steps", tto.steps, "Adam steps of --refine tto on each pair")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--tto-lr", tto.lr, "Learning rate of --refine tto")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--tto-batch", tto.batch_size, "Examples of the pair per step of --refine tto")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-search", refine.clusters.search_radius,
+                  "--refine clusters: also start each cluster's ICP from the frame-2 clusters of similar size within "
+                  "this distance (m; 0: only from the estimate), for objects moving beyond ICP's reach")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 }
 

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "sceneflow/core/progress.hpp"
-#include "sceneflow/infer/test_time.hpp"
+#include "sceneflow/infer/refine.hpp"
 
 namespace sceneflow::cli {
 
@@ -31,8 +31,9 @@ std::string checked_device(const GlobalOptions& options);
 /// the commands that run a model.
 void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_deg);
 
-/// --tto-steps, --tto-lr, --tto-batch: the test-time optimisation of `--refine tto` (infer/test_time.hpp).
-void add_test_time_options(CLI::App* cmd, infer::TestTimeOptions& tto);
+/// The settings of the refinements: --tto-steps, --tto-lr, --tto-batch (`--refine tto`, infer/test_time.hpp) and
+/// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
+void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);
 
 /// A one-line progress display on stderr: "label  37/120  4.1/s  ETA 0:20".
 /// Shown only on a terminal (or with --progress), never with --quiet.

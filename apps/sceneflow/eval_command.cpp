@@ -30,7 +30,7 @@ struct EvalArgs {
   std::vector<std::string> baselines;
   std::vector<std::string> ego_motions;
   std::vector<std::string> refinements;
-  infer::TestTimeOptions tto;
+  infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   infer::NsfpOptions nsfp;
   double max_range = 0.0;
   double fov = 360.0;
@@ -198,7 +198,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       for (const std::string& r : a.refinements) {
         infer::RefineOptions refine;
         refine.method = infer::parse_refinement(r, "--refine");
-        refine.tto = a.tto;
+        refine.tto = a.refine_settings.tto;
+        refine.clusters = a.refine_settings.clusters;
         const std::string name = m.name + " [refine " + r + "]";
         if (refine.method == infer::Refinement::kNone) {
           refined.push_back(m);
@@ -306,7 +307,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "the cluster into frame 2 where that explains it better), tto (models only: a copy of the network "
                   "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters")
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}));
-  add_test_time_options(cmd, a->tto);
+  add_refinement_options(cmd, a->refine_settings);
   cmd->add_option("--protocol", a->protocol,
                   "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
                   "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "

@@ -42,7 +42,7 @@ struct InferArgs {
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
   std::string refine = "none";
-  infer::TestTimeOptions tto;
+  infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   double max_range = 0.0;
   double fov = 360.0;
   std::uint64_t seed = 0;
@@ -126,7 +126,8 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   const infer::InferenceOptions options = inference_options(a, global);
   infer::RefineOptions refine;
   refine.method = infer::parse_refinement(a.refine, "--refine");
-  refine.tto = a.tto;
+  refine.tto = a.refine_settings.tto;
+  refine.clusters = a.refine_settings.clusters;
   const bool batch = a.inputs.size() == 1 && fs::is_directory(a.inputs[0]);
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
@@ -254,7 +255,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
                   "self-supervised losses, --tto-steps); tto+clusters (both)")
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}))
       ->capture_default_str();
-  add_test_time_options(cmd, a->tto);
+  add_refinement_options(cmd, a->refine_settings);
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->add_option("--render", a->render,

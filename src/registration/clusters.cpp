@@ -64,6 +64,47 @@ double capped_mean_distance(const core::Points& moved, const PointIndex& target,
   return sum / static_cast<double>(moved.rows());
 }
 
+struct ClusterSummary {
+  Eigen::Vector3f centroid;
+  std::int64_t points;
+};
+
+std::vector<ClusterSummary> summarise_clusters(const core::Points& points, const ClusterRefinementOptions& o) {
+  const std::vector<std::int32_t> labels =
+      euclidean_clusters(points, o.cluster_radius, std::max<std::int64_t>(3, o.min_cluster_points));
+  std::vector<ClusterSummary> out;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] < 0) continue;
+    const auto c = static_cast<std::size_t>(labels[i]);
+    if (out.size() <= c) out.resize(c + 1, {Eigen::Vector3f::Zero(), 0});
+    out[c].centroid += points.row(static_cast<Eigen::Index>(i)).transpose();
+    ++out[c].points;
+  }
+  for (auto& s : out) s.centroid /= static_cast<float>(s.points);
+  return out;
+}
+
+// Translations from the centroid of `moved` (a cluster under its default motion) to the centroids of the
+// frame-2 clusters of similar size within the search radius, nearest first, at most max_hypotheses.
+std::vector<Eigen::Vector3f> hypotheses(const core::Points& moved, const std::vector<ClusterSummary>& clusters2,
+                                        const ClusterRefinementOptions& o) {
+  const Eigen::Vector3f centre = moved.colwise().mean().transpose();
+  const auto n = static_cast<double>(moved.rows());
+  std::vector<std::pair<float, Eigen::Vector3f>> near;
+  for (const ClusterSummary& c : clusters2) {
+    const Eigen::Vector3f shift = c.centroid - centre;
+    const double ratio = static_cast<double>(c.points) / n;
+    if (ratio < 0.5 || ratio > 2.0 || shift.norm() > o.search_radius) continue;
+    near.emplace_back(shift.norm(), shift);
+  }
+  std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Eigen::Vector3f> out;
+  for (std::size_t i = 0; i < near.size() && static_cast<std::int64_t>(i) < o.max_hypotheses; ++i) {
+    out.push_back(near[i].second);
+  }
+  return out;
+}
+
 }  // namespace
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
@@ -84,13 +125,29 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     if (labels[i] >= 0) members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
   }
   const PointIndex target(pos2);
+  const std::vector<ClusterSummary> clusters2 = options.max_hypotheses > 0 && options.search_radius > 0
+                                                    ? summarise_clusters(pos2, options)
+                                                    : std::vector<ClusterSummary>{};
   for (const auto& rows : members) {
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
     const RigidMotion fit = fit_rigid_motion(source, moved);
-    const RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
+    RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
     const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);
-    const double icp_score = capped_mean_distance(icp.apply(source), target, options.score_cap);
+    double icp_score = capped_mean_distance(icp.apply(source), target, options.score_cap);
+    bool from_hypothesis = false;
+    const RigidMotion& base = ego_motion ? *ego_motion : fit;
+    for (const Eigen::Vector3f& shift : hypotheses(base.apply(source), clusters2, options)) {
+      RigidMotion start = base;
+      start.translation += shift;
+      const RigidMotion candidate = icp_rigid_motion(source, target, options.icp, start);
+      const double score = capped_mean_distance(candidate.apply(source), target, options.score_cap);
+      if (score < icp_score) {
+        icp = candidate;
+        icp_score = score;
+        from_hypothesis = true;
+      }
+    }
     // On static structure the sampling of a sweep moves with the sensor, so ICP (or a noisy estimate) can
     // slide a cluster a little and still lower its distance to frame 2: only a large gain over the default
     // (the ego motion where known, else the fit) counts as explaining the cluster better.
@@ -113,6 +170,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     }
     ++local.clusters;
     local.icp_chosen += use_icp ? 1 : 0;
+    local.hypothesis_chosen += use_icp && from_hypothesis ? 1 : 0;
     local.ego_kept += chosen == ego_motion ? 1 : 0;
     local.points_refined += static_cast<std::int64_t>(rows.size());
   }

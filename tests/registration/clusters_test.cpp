@@ -143,6 +143,33 @@ TEST(ClusterRefinement, RecoversAMovingObjectAndSilencesNoiseOnStaticStructure) 
   EXPECT_LT((with_ego.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
 }
 
+TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoClusters) {
+  // A car-sized box moving 1.8 m along its length in 0.1 s: from zero flow ICP's 1 m correspondence limit sees
+  // only a sliver of it; the centroid of the frame-2 cluster gives ICP a start near the answer.
+  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
+  const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
+  const RigidMotion car_motion = test::yaw_motion(0.02f, Eigen::Vector3f(1.8f, 0.1f, 0.f));
+  core::Points pos1(1800, 3), pos2(1800, 3);
+  const core::Points car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
+  pos1 << car1, box_surface(pole_lo, pole_hi, 300, 5);
+  pos2 << car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2)), box_surface(pole_lo, pole_hi, 300, 6);
+  const core::Points zero = core::Points::Zero(1800, 3);
+  const RigidMotion ego;
+  const core::Points truth_car = car_motion.apply(car1) - car1;
+
+  ClusterRefinementOptions options;
+  ClusterRefinementStats stats;
+  const core::Points refined = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_LT((refined.topRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
+  EXPECT_EQ(stats.hypothesis_chosen, 1);
+  EXPECT_LT(refined.bottomRows(300).cwiseAbs().maxCoeff(), 1e-6f);  // the pole keeps the ego motion
+
+  options.search_radius = 0.0;  // from the estimate alone
+  const core::Points local = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.hypothesis_chosen, 0);
+  EXPECT_GT((local.topRows(1500) - truth_car).rowwise().norm().mean(), 0.5);
+}
+
 TEST(ClusterRefinement, KeepsPointsOutsideClustersAndRejectsMismatchedSizes) {
   // Two isolated points (too small to form a cluster) keep their flow; an empty frame 2 changes nothing.
   core::Points pos1(2, 3), flow(2, 3);

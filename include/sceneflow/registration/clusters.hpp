@@ -30,12 +30,20 @@ struct ClusterRefinementOptions {
   /// 1, 0.5, 0.3, 0.2 and 0.1 on the first 20 scenes of a kitti-like train split, never on a test split:
   /// docs/training.md, "Per-pair refinement").
   double icp_ratio = 0.3;
+  /// Motions beyond ICP's reach: the frame-2 clusters of similar size (half to twice the points) whose centroid
+  /// lies within `search_radius` (m) of the cluster's centroid under the default motion each give a
+  /// translation to start one more ICP from; the `max_hypotheses` nearest are tried (0: none), and the ICP
+  /// result of lowest score competes as above. 2 m: 0 (off), 1.5, 2, 2.5, 3 and 5 m tried on the first 20 scenes of
+  /// a kitti-like train split (dt 0.1 s); 1.5 and 2 m tie, larger radii let static clusters jump to neighbours.
+  double search_radius = 2.0;
+  std::int64_t max_hypotheses = 3;
 };
 
 struct ClusterRefinementStats {
   std::int64_t clusters = 0;       ///< clusters refined
   std::int64_t icp_chosen = 0;     ///< of which ICP's motion explained the cluster better than the fit
   std::int64_t ego_kept = 0;       ///< of which kept the ego motion (only with one)
+  std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
   std::int64_t points_refined = 0;  ///< points in refined clusters
 };
 
@@ -44,7 +52,9 @@ struct ClusterRefinementStats {
 /// outside clusters keep their flow. With an `ego_motion` (the sensor's motion the estimate was made under),
 /// that motion is each cluster's default, and the better of the fit and ICP replaces it only where it cuts the
 /// score to at most icp_ratio of the ego motion's: static structure then keeps the ego motion exactly, whatever
-/// noise the estimate had there. Throws core::Error when pos1 and flow differ in size.
+/// noise the estimate had there. ICP starts from the fit and from the centroids of nearby frame-2 clusters
+/// (search_radius), so that objects moving farther than ICP's correspondence distance are found. Throws
+/// core::Error when pos1 and flow differ in size.
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options = {},
                                      ClusterRefinementStats* stats = nullptr, const RigidMotion* ego_motion = nullptr);
