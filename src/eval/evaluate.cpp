@@ -77,6 +77,7 @@ Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOpti
     const registration::RigidMotion motion = registration::icp_rigid_motion(
         core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), icp);
     p.flow = registration::ego_flow(pair.pos1, motion);
+    p.ego_motion = motion;  // the refinements' default for static structure
     return p;
   };
 }
@@ -158,6 +159,7 @@ Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving
     const registration::RigidMotion motion =
         registration::fit_rigid_motion(from, from + core::select_rows(flow, statics));
     p.flow = registration::ego_flow(pair.pos1, motion);
+    p.ego_motion = motion;
     return p;
   };
 }

@@ -32,7 +32,7 @@ Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options);
 /// Zero flow for every point; points removed by `ground` are flagged as ground.
 Predictor zero_flow_predictor(data::GroundRemovalOptions ground);
 /// The rigid motion of point-to-point ICP from the non-ground pos1 onto the non-ground pos2, applied to
-/// every point.
+/// every point; the prediction carries it as its ego motion (the default of the cluster refinement).
 Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp = {});
 
 /// Neural Scene Flow Prior (infer/nsfp.hpp) fitted to the non-ground points of both frames, every non-ground
@@ -49,7 +49,7 @@ Eigen::Vector3f mean_flow(const std::vector<std::string>& files, const data::Gro
 Predictor oracle_translation_predictor(data::GroundRemovalOptions ground);
 /// Uses labels: the rigid motion fitted (least squares) to the ground-truth flow of the scene's static
 /// non-ground points (label "moving" = 0, else the ego-residual rule of moving_points), for every point: the
-/// exact ego motion, with moving objects left at it.
+/// exact ego motion, with moving objects left at it (and carried as the prediction's ego motion).
 Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving_threshold = 0.05f);
 
 /// `inner` followed by the per-pair refinement `options` (infer/refine.hpp), frame-2 ground removed by `ground`.
