@@ -22,3 +22,7 @@ target_link_libraries(sim_bench PRIVATE sceneflow::sim torch benchmark::benchmar
 add_executable(train_bench train_bench.cpp)
 sceneflow_target_defaults(train_bench)
 target_link_libraries(train_bench PRIVATE sceneflow::train sceneflow::io benchmark::benchmark_main ${CMAKE_DL_LIBS})
+
+add_executable(refine_bench refine_bench.cpp)
+sceneflow_target_defaults(refine_bench)
+target_link_libraries(refine_bench PRIVATE sceneflow::infer sceneflow::sim torch benchmark::benchmark_main)

@@ -13,6 +13,10 @@ find_package(PkgConfig REQUIRED)
 # libzip's own CMake config needs the zip command-line tools; pkg-config does not.
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# Arrow IPC (Feather) reading: LZ4-frame and ZSTD buffers; flatbuffers is used header-only.
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(FLATBUFFERS REQUIRED IMPORTED_TARGET flatbuffers)
 
 # Torch's CMake config sets global flags through TORCH_CXX_FLAGS; its imported
 # target already carries them, so nothing else is needed here.

@@ -18,12 +18,13 @@ sceneflow_target_defaults(sceneflow_io_fuzz)
 target_include_directories(sceneflow_io_fuzz
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
-target_link_libraries(sceneflow_io_fuzz PUBLIC Eigen3::Eigen PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
+target_link_libraries(sceneflow_io_fuzz PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
+target_link_libraries(sceneflow_io_fuzz PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::FLATBUFFERS)
 # fuzzer-no-link: coverage instrumentation without a second main().
 target_compile_options(sceneflow_io_fuzz PRIVATE
   -fsanitize=fuzzer-no-link,${SCENEFLOW_FUZZ_SANITIZERS} ${SCENEFLOW_FUZZ_COMMON_FLAGS})
 
-foreach(format npy npz ply pcd bin)
+foreach(format npy npz ply pcd bin feather)
   add_executable(fuzz_${format} ${format}_fuzzer.cpp)
   sceneflow_target_defaults(fuzz_${format})
   target_compile_options(fuzz_${format} PRIVATE

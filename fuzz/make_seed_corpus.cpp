@@ -114,6 +114,8 @@ int main(int argc, char** argv) {
     std::filesystem::remove(tmp);
     return bytes;
   }());
+  // fuzz/corpus/feather/ is not written here (the library writes no Arrow files): it holds copies of the
+  // Arrow JS fixtures in tests/io/data/ and two LZ4/ZSTD files from the builder in tests/io/feather_test.cpp.
   std::printf("seed corpus written under %s\n", root.c_str());
   return 0;
 }

@@ -15,7 +15,7 @@ seconds=${FUZZ_SECONDS:-60}
 build=${FUZZ_BUILD_DIR:-build-fuzz}
 jobs=${FUZZ_JOBS:-2}
 targets=("$@")
-if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin); fi
+if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin feather); fi
 
 generator=()
 if [[ ! -f "$build/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi

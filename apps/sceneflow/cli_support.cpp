@@ -71,6 +71,52 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
       ->capture_default_str();
 }
 
+std::int64_t peak_memory_bytes() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return 0;
+  char line[256];
+  long long kib = 0;
+  while (std::fgets(line, sizeof line, f) != nullptr) {
+    if (std::sscanf(line, "VmHWM: %lld kB", &kib) == 1) break;
+  }
+  std::fclose(f);
+  return static_cast<std::int64_t>(kib) * 1024;
+}
+
+void add_log_options(CLI::App* cmd, std::string& format, std::string& scene) {
+  cmd->add_option("--format", format,
+                  "Read the input folder as a driving log of this layout: av2, nuscenes, kitti or sweeps (a plain "
+                  "folder of sweeps, optional poses.txt and times.txt); default: recognised from its layout")
+      ->check(CLI::IsMember({"av2", "nuscenes", "kitti", "sweeps"}));
+  cmd->add_option("--scene", scene, "nuScenes: the scene of the dataroot to read (default: every scene)");
+}
+
+std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, const std::string& format,
+                                               const std::string& scene, const io::ReadOptions& read) {
+  std::optional<io::LogFormat> kind;
+  if (!format.empty()) {
+    kind = io::parse_log_format(format, "--format");
+  } else {
+    kind = io::detect_log_format(directory);
+  }
+  if (!kind) return std::nullopt;
+  std::vector<NamedLog> logs;
+  if (*kind == io::LogFormat::kNuscenes && scene.empty()) {
+    const std::vector<std::string> scenes = io::nuscenes_scenes(directory);
+    for (const std::string& name : scenes) {
+      logs.push_back({scenes.size() == 1 ? std::string() : name, io::SweepLog(directory, *kind, read, name)});
+    }
+  } else {
+    logs.push_back({std::string(), io::SweepLog(directory, *kind, read, scene)});
+  }
+  for (const NamedLog& l : logs) {
+    for (const std::string& note : l.log.notes()) {
+      fmt::print(stderr, "{}{}: {}\n", directory, l.name.empty() ? "" : " (" + l.name + ")", note);
+    }
+  }
+  return logs;
+}
+
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
   infer::TestTimeOptions& tto = refine.tto;
   cmd->add_option("--tto-steps", tto.steps, "Adam steps of --refine tto on each pair")

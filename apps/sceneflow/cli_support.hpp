@@ -5,10 +5,13 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "sceneflow/core/progress.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/io/sweep_log.hpp"
 
 namespace sceneflow::cli {
 
@@ -34,6 +37,24 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// The settings of the refinements: --tto-steps, --tto-lr, --tto-batch (`--refine tto`, infer/test_time.hpp) and
 /// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);
+
+/// One log of a log folder, with the name its outputs go under ("" for a single log).
+struct NamedLog {
+  std::string name;
+  io::SweepLog log;
+};
+
+/// --format and --scene: how a folder is read as a driving log (io/sweep_log.hpp).
+void add_log_options(CLI::App* cmd, std::string& format, std::string& scene);
+
+/// The logs of `directory`: one, or one per scene of a nuScenes dataroot (`scene` picks one). The format is
+/// `format` when given ("av2", ...; "" = recognise the layout); nullopt when no format is given and the folder is
+/// not laid out as a log. Prints the logs' notes to stderr.
+std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, const std::string& format,
+                                               const std::string& scene, const io::ReadOptions& read);
+
+/// The process's peak resident memory in bytes (VmHWM), 0 where the system does not say.
+std::int64_t peak_memory_bytes();
 
 /// A one-line progress display on stderr: "label  37/120  4.1/s  ETA 0:20".
 /// Shown only on a terminal (or with --progress), never with --quiet.

@@ -4,6 +4,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <iterator>
 #include <random>
 #include <string>
@@ -35,7 +36,11 @@ struct ConvertOptions {
   bool drop_non_finite = false;
   std::uint64_t seed = 0;
   std::string layout = "kitti";
+  std::string format;  // --format of a log folder
+  std::string scene;   // --scene (nuScenes)
 };
+
+namespace fs = std::filesystem;
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -77,10 +82,9 @@ data::GroundRemovalOptions ground_options(const ConvertOptions& o) {
   return g;
 }
 
-void convert_pair(const ConvertOptions& o) {
-  io::ReadOptions read;
-  read.drop_non_finite = o.drop_non_finite;
-  core::FramePair pair = data::remove_ground(io::read_pair(o.input, read), ground_options(o));
+// Pre-processes a pair as the options say.
+core::FramePair processed(core::FramePair input, const ConvertOptions& o) {
+  core::FramePair pair = data::remove_ground(std::move(input), ground_options(o));
   pair = core::select_points(pair, cropped(pair.pos1, o), cropped(pair.pos2, o));
   if (o.subsample > 0) {
     std::mt19937_64 rng(o.seed);
@@ -93,12 +97,23 @@ void convert_pair(const ConvertOptions& o) {
     data::translate(pair.pos1, offset);
     data::translate(pair.pos2, offset);
   }
+  return pair;
+}
+
+void write_pair_file(const std::string& path, const core::FramePair& pair, const ConvertOptions& o) {
+  if (o.layout == "flyingthings") {
+    io::write_flyingthings(path, pair);
+  } else {
+    io::write_kitti_sceneflow(path, pair);
+  }
+}
+
+void convert_pair(const ConvertOptions& o) {
+  io::ReadOptions read;
+  read.drop_non_finite = o.drop_non_finite;
+  const core::FramePair pair = processed(io::read_pair(o.input, read), o);
   if (ends_with(o.output, ".npz")) {
-    if (o.layout == "flyingthings") {
-      io::write_flyingthings(o.output, pair);
-    } else {
-      io::write_kitti_sceneflow(o.output, pair);
-    }
+    write_pair_file(o.output, pair, o);
     fmt::print("{}: {} + {} points\n", o.output, pair.pos1.rows(), pair.pos2.rows());
     return;
   }
@@ -134,16 +149,38 @@ void convert_cloud(const ConvertOptions& o) {
   fmt::print("{}: {} points\n", o.output, cloud.size());
 }
 
+// A driving log: one pair file <sweep name>.npz per pair of consecutive sweeps in the output folder (a
+// subfolder per scene of a nuScenes dataroot), with the ego motion, Δt and, where the log has them, the labels.
+void convert_log(std::vector<NamedLog>& logs, const ConvertOptions& o, const GlobalOptions& global) {
+  if (ends_with(o.output, ".npz")) throw CLI::ValidationError("output", "a log is written as a folder of pair files");
+  std::int64_t total = 0, done = 0;
+  for (const NamedLog& l : logs) total += l.log.num_pairs();
+  ProgressDisplay progress("convert", global);
+  for (NamedLog& l : logs) {
+    const fs::path out = fs::path(o.output) / l.name;
+    fs::create_directories(out);
+    for (std::int64_t i = 0; i < l.log.num_pairs(); ++i) {
+      const std::string& name = l.log.sweeps()[static_cast<std::size_t>(i)].name;
+      write_pair_file((out / (name + ".npz")).string(), processed(l.log.pair(i), o), o);
+      progress.update(++done, total);
+    }
+  }
+  progress.finish();
+  fmt::print("{}: {} pair files from {} log{}\n", o.output, total, logs.size(), logs.size() == 1 ? "" : "s");
+}
+
 }  // namespace
 
-void add_convert_command(CLI::App& app, const GlobalOptions& /*global*/) {
+void add_convert_command(CLI::App& app, const GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "convert",
       "Convert a sweep or a pair between formats, optionally removing ground, cropping, subsampling, centring");
   auto o = std::make_shared<ConvertOptions>();
-  cmd->add_option("input", o->input, "Sweep (.bin .pcd.bin .ply .pcd .npy .npz) or pair file (.npz)")
+  cmd->add_option("input", o->input,
+                  "Sweep (.bin .pcd.bin .ply .pcd .npy .npz), pair file (.npz), or a driving log folder (written "
+                  "as a folder of pair files, one per pair of consecutive sweeps)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingPath);
   cmd->add_option("output", o->output,
                   "Output file; its extension picks the format. A pair written to .npz stays a pair; "
                   "to any other format, frame 1 is written with flow_x/y/z fields when labeled")
@@ -168,10 +205,20 @@ void add_convert_command(CLI::App& app, const GlobalOptions& /*global*/) {
   cmd->add_option("--layout", o->layout, "Pair .npz layout to write: kitti or flyingthings")
       ->check(CLI::IsMember({"kitti", "flyingthings"}))
       ->capture_default_str();
-  cmd->callback([o] {
+  add_log_options(cmd, o->format, o->scene);
+  cmd->callback([o, &global] {
     if (!o->range.empty() && !(o->range[0] <= o->range[1])) {
       throw CLI::ValidationError("--range", "MIN must not exceed MAX");
     }
+    if (fs::is_directory(o->input)) {
+      io::ReadOptions read;
+      read.drop_non_finite = o->drop_non_finite;
+      auto logs = open_logs(o->input, o->format, o->scene, read);
+      if (!logs) throw core::FileError(o->input, "is not a driving log; " + io::log_layouts_help());
+      convert_log(*logs, *o, global);
+      return;
+    }
+    if (!o->format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + o->input);
     if (is_pair_file(o->input)) {
       convert_pair(*o);
     } else {

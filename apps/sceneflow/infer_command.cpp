@@ -4,7 +4,10 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +23,7 @@
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
 #include "sceneflow/viz/flow_colour.hpp"
 
 namespace sceneflow::cli {
@@ -48,6 +52,8 @@ struct InferArgs {
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
+  std::string format;  // --format: read the folder as a log of this layout
+  std::string scene;   // --scene (nuScenes)
 };
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -87,10 +93,14 @@ void render_prediction(const std::string& path, const core::FramePair& pair, con
 }
 
 // Scored points: those the network predicted, ground excluded (ground truth of
-// removed ground is not what the paper scores).
+// removed ground is not what the paper scores), and those with known ground truth.
 metrics::FlowErrorSums score(const core::FramePair& pair, const infer::FlowPrediction& p) {
   std::vector<std::uint8_t> mask(p.predicted.size());
-  for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = p.predicted[i] && !p.ground[i];
+  const auto valid = pair.labels.find("valid");  // ground truth unknown where 0
+  const bool has_valid = valid != pair.labels.end() && valid->second.size() == mask.size();
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    mask[i] = p.predicted[i] && !p.ground[i] && (!has_valid || valid->second[i] != 0);
+  }
   return metrics::flow_error_sums(p.flow, *pair.flow, &mask);
 }
 
@@ -116,10 +126,89 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   return o;
 }
 
-// The network's flow, refined per pair when --refine asks for it.
-infer::FlowPrediction predict(nn::FlowNet3D& model, const core::FramePair& pair, const infer::InferenceOptions& options,
+// The network's flow (or the rigid ego flow without a model), refined per pair when --refine asks for it.
+infer::FlowPrediction predict(nn::FlowNet3D* model, const core::FramePair& pair, const infer::InferenceOptions& options,
                               const infer::RefineOptions& refine) {
-  return infer::predict_refined(model, pair, options, refine);
+  if (model != nullptr) return infer::predict_refined(*model, pair, options, refine);
+  infer::FlowPrediction p = infer::predict_rigid(pair, options.ground, options.ego);
+  infer::refine_prediction(pair, p, options.ground, refine);
+  return p;
+}
+
+// One pair of a many-pair run: how to read it and where its outputs go ("" = not written).
+struct PairJob {
+  std::function<core::FramePair()> read;
+  std::string flow_path;
+  std::string picture_path;
+};
+
+// Folder of pair files or driving log: every pair, its outputs, then one line of time per pair and peak memory,
+// and the metrics over the pairs with ground truth.
+void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const GlobalOptions& global,
+                 const infer::InferenceOptions& options, const infer::RefineOptions& refine) {
+  metrics::FlowErrorSums total;
+  bool labeled = false;
+  std::int64_t points = 0;
+  const auto start = std::chrono::steady_clock::now();
+  ProgressDisplay progress("infer", global);
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    const core::FramePair pair = jobs[i].read();
+    const infer::FlowPrediction p = predict(model, pair, options, refine);
+    if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
+    if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
+    if (pair.flow) {
+      labeled = true;
+      total.add(score(pair, p));
+    }
+    points += pair.pos1.rows();
+    progress.update(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(jobs.size()));
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double pairs = static_cast<double>(std::max<std::size_t>(1, jobs.size()));
+  fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair, peak memory {:.2f} GB\n", jobs.size(),
+             static_cast<double>(points) / pairs, seconds / pairs, static_cast<double>(peak_memory_bytes()) / 1e9);
+  if (labeled) print_metrics(fmt::format("{} pairs", jobs.size()), total);
+}
+
+// The pairs of consecutive sweeps of every log: <sweep name>.npy / .png under --out / --render (a subfolder per
+// scene of a nuScenes dataroot).
+std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs& a) {
+  std::vector<PairJob> jobs;
+  for (const NamedLog& l : logs) {
+    const fs::path out = a.output.empty() ? fs::path() : fs::path(a.output) / l.name;
+    const fs::path pictures = a.render.empty() ? fs::path() : fs::path(a.render) / l.name;
+    if (!out.empty()) fs::create_directories(out);
+    if (!pictures.empty()) fs::create_directories(pictures);
+    for (std::int64_t i = 0; i < l.log.num_pairs(); ++i) {
+      const std::string& name = l.log.sweeps()[static_cast<std::size_t>(i)].name;
+      jobs.push_back({[&log = l.log, i] { return log.pair(i); }, out.empty() ? "" : (out / (name + ".npy")).string(),
+                      pictures.empty() ? "" : (pictures / (name + ".png")).string()});
+    }
+  }
+  return jobs;
+}
+
+// The .npz pair files of a folder: <stem>.npy / .png under --out / --render.
+std::vector<PairJob> pair_file_jobs(const std::string& folder, const InferArgs& a, const io::ReadOptions& read) {
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.is_regular_file() && entry.path().extension() == ".npz") files.push_back(entry.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) {
+    throw core::FileError(folder, "holds no .npz pair files and is not a driving log; " + io::log_layouts_help());
+  }
+  if (!a.output.empty()) fs::create_directories(a.output);
+  if (!a.render.empty()) fs::create_directories(a.render);
+  std::vector<PairJob> jobs;
+  for (const std::string& file : files) {
+    const std::string stem = fs::path(file).stem().string();
+    jobs.push_back({[file, read] { return io::read_pair(file, read); },
+                    a.output.empty() ? "" : (fs::path(a.output) / (stem + ".npy")).string(),
+                    a.render.empty() ? "" : (fs::path(a.render) / (stem + ".png")).string()});
+  }
+  return jobs;
 }
 
 void run_infer(const InferArgs& a, const GlobalOptions& global) {
@@ -132,41 +221,31 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
   }
+  if (a.model.empty()) {
+    if (options.ego.source == registration::EgoMotion::kNone) {
+      throw CLI::ValidationError("--model", "give a model, or --ego-motion icp|poses for the rigid flow without a network");
+    }
+    if (infer::uses_test_time(refine.method)) {
+      throw CLI::ValidationError("--refine", to_string(refine.method) + " fine-tunes the network: it needs --model");
+    }
+  }
   nn::configure_allocator();
-  nn::FlowNet3D model = nn::load_model(a.model);
+  std::optional<nn::FlowNet3D> loaded;
+  if (!a.model.empty()) loaded.emplace(nn::load_model(a.model));
+  nn::FlowNet3D* model = loaded ? &*loaded : nullptr;
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
 
-  // A folder of pair files: batch mode, one output per pair in --out (a folder).
   if (batch) {
-    std::vector<std::string> files;
-    for (const auto& entry : fs::directory_iterator(a.inputs[0])) {
-      if (entry.is_regular_file() && entry.path().extension() == ".npz") files.push_back(entry.path().string());
+    // A driving log, or a folder of pair files: one output per pair in --out (a folder).
+    if (auto logs = open_logs(a.inputs[0], a.format, a.scene, read)) {
+      infer_pairs(log_jobs(*logs, a), model, global, options, refine);
+    } else {
+      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine);
     }
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw core::FileError(a.inputs[0], "no .npz pair files in the folder");
-    if (!a.output.empty()) fs::create_directories(a.output);
-    if (!a.render.empty()) fs::create_directories(a.render);
-    metrics::FlowErrorSums total;
-    bool labeled = false;
-    ProgressDisplay progress("infer", global);
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      const core::FramePair pair = io::read_pair(files[i], read);
-      const infer::FlowPrediction p = predict(model, pair, options, refine);
-      if (!a.output.empty()) {
-        write_prediction((fs::path(a.output) / fs::path(files[i]).stem()).string() + ".npy", pair, p);
-      }
-      if (!a.render.empty()) render_prediction((fs::path(a.render) / fs::path(files[i]).stem()).string() + ".png", pair, p, options);
-      if (pair.flow) {
-        labeled = true;
-        total.add(score(pair, p));
-      }
-      progress.update(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(files.size()));
-    }
-    progress.finish();
-    if (labeled) print_metrics(fmt::format("{} pairs", files.size()), total);
     return;
   }
+  if (!a.format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + a.inputs[0]);
 
   core::FramePair pair;
   if (a.inputs.size() == 1) {
@@ -184,11 +263,15 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
                                               pair.flow->rows(), pair.pos1.rows()));
     }
   }
+  const auto start = std::chrono::steady_clock::now();
   const infer::FlowPrediction p = predict(model, pair, options, refine);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::int64_t predicted = 0;
   for (auto v : p.predicted) predicted += v;
-  fmt::print("{} points at t, {} at t+1: flow for {} points ({})\n", pair.pos1.rows(), pair.pos2.rows(), predicted,
-             infer::to_string(options.protocol));
+  fmt::print("{} points at t, {} at t+1: flow for {} points ({}) in {:.2f} s, peak memory {:.2f} GB\n",
+             pair.pos1.rows(), pair.pos2.rows(), predicted,
+             model != nullptr ? infer::to_string(options.protocol) : "rigid, no network", seconds,
+             static_cast<double>(peak_memory_bytes()) / 1e9);
   if (!a.output.empty()) {
     write_prediction(a.output, pair, p);
     fmt::print("wrote {}\n", a.output);
@@ -205,12 +288,14 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
 void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   auto* cmd = app.add_subcommand("infer", "Estimate the scene flow of every point of frame t");
   auto a = std::make_shared<InferArgs>();
-  cmd->add_option("--model,-m", a->model, "Model file (from `sceneflow train`, or models/*.pt)")
-      ->required()
+  cmd->add_option("--model,-m", a->model,
+                  "Model file (from `sceneflow train`, or models/*.pt); without one, every point moves with the "
+                  "ego motion of --ego-motion icp|poses (then --refine clusters gives moving objects their own)")
       ->check(CLI::ExistingFile);
   cmd->add_option("inputs", a->inputs,
                   "A pair file (.npz, KITTI or FlyingThings layout), two sweeps (t and t+1, any format), "
-                  "or a folder of pair files (batch mode)")
+                  "a folder of pair files (batch mode), or a driving log (Argoverse 2, nuScenes, KITTI, a folder of "
+                  "sweeps: the flow of every pair of consecutive sweeps, one <sweep>.npy each in --out)")
       ->required()
       ->check(CLI::ExistingPath);
   cmd->add_option("--out,-o", a->output,
@@ -256,6 +341,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}))
       ->capture_default_str();
   add_refinement_options(cmd, a->refine_settings);
+  add_log_options(cmd, a->format, a->scene);
   cmd->add_option("--seed", a->seed, "Seed of random sampling")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->add_option("--render", a->render,

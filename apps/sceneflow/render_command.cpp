@@ -61,12 +61,8 @@ void render_pair_views(const core::FramePair& pair, const std::vector<NamedFlow>
 
 void render_pair_views_without_ground(const core::FramePair& pair, std::vector<NamedFlow> flows,
                                       const data::GroundRemovalOptions& ground, const std::string& path) {
-  const auto labels = [](const std::map<std::string, std::vector<std::int32_t>>& all) {
-    const auto it = all.find("ground");
-    return it == all.end() ? nullptr : &it->second;
-  };
-  const data::Indices keep1 = data::non_ground(pair.pos1, ground, labels(pair.labels));
-  const data::Indices keep2 = data::non_ground(pair.pos2, ground, labels(pair.labels2));
+  const data::Indices keep1 = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
+  const data::Indices keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
   core::FramePair frames;
   frames.pos1 = pair.pos1;
   frames.pos2 = pair.pos2;

@@ -247,17 +247,15 @@ Indices non_ground(const Points& points, const GroundRemovalOptions& options,
   return {};
 }
 
-namespace {
-const std::vector<std::int32_t>* find_labels(const std::map<std::string, std::vector<std::int32_t>>& labels) {
+const std::vector<std::int32_t>* ground_labels(const std::map<std::string, std::vector<std::int32_t>>& labels) {
   const auto it = labels.find("ground");
   return it == labels.end() ? nullptr : &it->second;
 }
-}  // namespace
 
 core::FramePair remove_ground(const core::FramePair& pair, const GroundRemovalOptions& options) {
   if (options.method == GroundRemoval::kNone) return pair;
-  const Indices keep1 = non_ground(pair.pos1, options, find_labels(pair.labels));
-  const Indices keep2 = non_ground(pair.pos2, options, find_labels(pair.labels2));
+  const Indices keep1 = non_ground(pair.pos1, options, ground_labels(pair.labels));
+  const Indices keep2 = non_ground(pair.pos2, options, ground_labels(pair.labels2));
   return core::select_points(pair, keep1, keep2);
 }
 

@@ -14,11 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<std::int32_t>* find_ground(const std::map<std::string, std::vector<std::int32_t>>& labels) {
-  const auto it = labels.find("ground");
-  return it == labels.end() ? nullptr : &it->second;
-}
-
 // Frame-1 prediction flags for a predictor that gives every non-ground point a flow.
 infer::FlowPrediction full_resolution(const core::FramePair& pair, const data::Indices& keep1) {
   const std::int64_t n1 = pair.pos1.rows();
@@ -65,28 +60,22 @@ Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options) 
 
 Predictor zero_flow_predictor(data::GroundRemovalOptions ground) {
   return [ground](const core::FramePair& pair) {
-    return full_resolution(pair, data::non_ground(pair.pos1, ground, find_ground(pair.labels)));
+    return full_resolution(pair, data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels)));
   };
 }
 
 Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp) {
-  return [ground, icp](const core::FramePair& pair) {
-    const data::Indices keep1 = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
-    const data::Indices keep2 = data::non_ground(pair.pos2, ground, find_ground(pair.labels2));
-    infer::FlowPrediction p = full_resolution(pair, keep1);
-    const registration::RigidMotion motion = registration::icp_rigid_motion(
-        core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), icp);
-    p.flow = registration::ego_flow(pair.pos1, motion);
-    p.ego_motion = motion;  // the refinements' default for static structure
-    return p;
-  };
+  registration::EgoMotionOptions ego;
+  ego.source = registration::EgoMotion::kIcp;
+  ego.icp = icp;
+  return [ground, ego](const core::FramePair& pair) { return infer::predict_rigid(pair, ground, ego); };
 }
 
 Predictor nsfp_predictor(data::GroundRemovalOptions ground, infer::NsfpOptions options) {
   options.validate();
   return [ground, options](const core::FramePair& pair) {
-    const data::Indices keep1 = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
-    const data::Indices keep2 = data::non_ground(pair.pos2, ground, find_ground(pair.labels2));
+    const data::Indices keep1 = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
+    const data::Indices keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
     if (keep1.empty() || keep2.empty()) throw core::Error("nsfp: no points left after ground removal");
     infer::FlowPrediction p = full_resolution(pair, keep1);
     const core::Points flow =
@@ -106,7 +95,8 @@ Predictor refined_predictor(Predictor inner, data::GroundRemovalOptions ground, 
 
 Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow) {
   return [ground, flow](const core::FramePair& pair) {
-    infer::FlowPrediction p = full_resolution(pair, data::non_ground(pair.pos1, ground, find_ground(pair.labels)));
+    infer::FlowPrediction p =
+        full_resolution(pair, data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels)));
     p.flow.rowwise() = flow.transpose();
     return p;
   };
@@ -118,7 +108,7 @@ Eigen::Vector3f mean_flow(const std::vector<std::string>& files, const data::Gro
   for (const std::string& file : files) {
     const core::FramePair pair = io::read_pair(file);
     if (!pair.flow) throw core::FileError(file, "has no ground-truth flow, which the mean-flow baseline needs");
-    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    const data::Indices keep = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
     for (std::int64_t i : keep) sum += pair.flow->row(i).transpose().cast<double>();
     count += static_cast<std::int64_t>(keep.size());
   }
@@ -137,7 +127,7 @@ const core::Points& require_flow(const core::FramePair& pair, const char* baseli
 
 Predictor oracle_translation_predictor(data::GroundRemovalOptions ground) {
   return [ground](const core::FramePair& pair) {
-    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    const data::Indices keep = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
     infer::FlowPrediction p = full_resolution(pair, keep);
     const core::Points& flow = require_flow(pair, "oracle-translation");
     if (!keep.empty()) p.flow.rowwise() = core::select_rows(flow, keep).colwise().mean();
@@ -147,7 +137,7 @@ Predictor oracle_translation_predictor(data::GroundRemovalOptions ground) {
 
 Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving_threshold) {
   return [ground, moving_threshold](const core::FramePair& pair) {
-    const data::Indices keep = data::non_ground(pair.pos1, ground, find_ground(pair.labels));
+    const data::Indices keep = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
     infer::FlowPrediction p = full_resolution(pair, keep);
     const core::Points& flow = require_flow(pair, "oracle-rigid");
     const MovingMask mask = moving_points(pair, moving_threshold, nullptr);
@@ -208,7 +198,11 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
   SceneResult scene;
   scene.name = name;
   std::vector<std::uint8_t> scored(n), moving(n), statics(n);
-  for (std::size_t i = 0; i < n; ++i) scored[i] = p.predicted[i] && !p.ground[i];
+  // Points whose ground truth is unknown ("valid" 0: occluded in FlyingThings3D, a track that ends in
+  // Argoverse 2) are not scored.
+  const auto valid = pair.labels.find("valid");
+  const bool has_valid = valid != pair.labels.end() && valid->second.size() == n;
+  for (std::size_t i = 0; i < n; ++i) scored[i] = p.predicted[i] && !p.ground[i] && (!has_valid || valid->second[i] != 0);
   scene.all = metrics::flow_error_sums(p.flow, *pair.flow, &scored);
   const MovingMask motion = moving_points(pair, options.moving_threshold, &p.ground);
   scene.motion = motion.source;

@@ -230,13 +230,9 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
 NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options) {
   if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
   if (options.num_points <= 0) throw core::ConfigError("num_points", "must be positive");
-  const auto find = [](const auto& labels) {
-    const auto it = labels.find("ground");
-    return it == labels.end() ? nullptr : &it->second;
-  };
   NetworkInput in;
-  in.keep1 = data::non_ground(pair.pos1, options.ground, find(pair.labels));
-  in.keep2 = data::non_ground(pair.pos2, options.ground, find(pair.labels2));
+  in.keep1 = data::non_ground(pair.pos1, options.ground, data::ground_labels(pair.labels));
+  in.keep2 = data::non_ground(pair.pos2, options.ground, data::ground_labels(pair.labels2));
   if (in.keep1.empty() || in.keep2.empty()) throw core::Error("inference: no points left after ground removal");
   const core::Points all1 = core::select_rows(pair.pos1, in.keep1);
   core::Points all2 = core::select_rows(pair.pos2, in.keep2);

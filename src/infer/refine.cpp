@@ -1,6 +1,7 @@
 #include "sceneflow/infer/refine.hpp"
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::infer {
 
@@ -30,6 +31,24 @@ bool uses_clusters(Refinement refinement) {
   return refinement == Refinement::kClusters || refinement == Refinement::kTtoClusters;
 }
 
+FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemovalOptions& ground,
+                             const registration::EgoMotionOptions& ego) {
+  if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
+  const data::Indices keep1 = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
+  const data::Indices keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
+  if (keep1.empty() || keep2.empty()) throw core::Error("inference: no points left after ground removal");
+  const auto n = static_cast<std::size_t>(pair.pos1.rows());
+  FlowPrediction p;
+  p.predicted.assign(n, 1);
+  p.ground.assign(n, 1);
+  for (std::int64_t i : keep1) p.ground[static_cast<std::size_t>(i)] = 0;
+  const registration::RigidMotion motion =
+      registration::estimate_ego_motion(pair, core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), ego);
+  p.flow = registration::ego_flow(pair.pos1, motion);
+  p.ego_motion = motion;
+  return p;
+}
+
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options) {
@@ -43,11 +62,7 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
   for (std::size_t i = 0; i < n1; ++i) {
     if (prediction.predicted[i] && !prediction.ground[i]) rows1.push_back(static_cast<std::int64_t>(i));
   }
-  const auto find = [](const auto& labels) {
-    const auto it = labels.find("ground");
-    return it == labels.end() ? nullptr : &it->second;
-  };
-  const data::Indices rows2 = data::non_ground(pair.pos2, ground, find(pair.labels2));
+  const data::Indices rows2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
   registration::ClusterRefinementStats stats;
   const core::Points refined =
       registration::refine_flow_by_clusters(core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),

@@ -3,7 +3,9 @@
 set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/arrays.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/atomic_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/av2_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cloud_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/feather.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/finite_rows.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/flyingthings_npz.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/npy.cpp
@@ -17,6 +19,7 @@ set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/scalar_column.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scene_flow_npz.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sequence.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sweep_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/text_scanner.cpp
   CACHE INTERNAL "Sources of sceneflow_io")
 
@@ -25,3 +28,4 @@ add_library(sceneflow::io ALIAS sceneflow_io)
 sceneflow_target_defaults(sceneflow_io)
 target_include_directories(sceneflow_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sceneflow_io PUBLIC sceneflow::core PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
+target_link_libraries(sceneflow_io PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::FLATBUFFERS)

@@ -14,9 +14,12 @@
 #include <string>
 
 #include "nn/small_model.hpp"
+#include "sceneflow/io/arrays.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
 #include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
 
 namespace sceneflow {
@@ -331,6 +334,78 @@ TEST(Cli, InferRejectsACorruptModelFile) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find(dir + "/model.pt"), std::string::npos);
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
+// A plain folder of sweeps with poses.txt, the vehicle 0.5 m further along x at each sweep, the world static: every
+// point's flow between consecutive sweeps is (-0.5, 0, 0) in the sensor frame.
+std::string write_sweeps_log(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-20.f, 20.f);
+  core::Points world(400, 3);
+  for (Eigen::Index i = 0; i < world.rows(); ++i) world.row(i) << u(rng), u(rng), 0.1f * u(rng);
+  std::vector<Eigen::Matrix4d> poses;
+  for (int k = 0; k < 3; ++k) {
+    core::PointCloud sweep;
+    sweep.xyz = world;
+    sweep.xyz.col(0).array() -= 0.5f * static_cast<float>(k);
+    io::write_cloud(dir + "/s" + std::to_string(k) + ".ply", sweep);
+    Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+    pose(0, 3) = 0.5 * k;
+    poses.push_back(pose);
+  }
+  io::write_poses(dir + "/poses.txt", poses);
+  return dir;
+}
+
+TEST(Cli, InferRunsOverALogWithoutANetwork) {
+  const std::string dir = temp_dir("infer_log");
+  const std::string log = write_sweeps_log(dir + "/log");
+  const CliRun r = run("infer --format sweeps " + log + " --ego-motion poses -o " + dir + "/flow");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 pairs"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("peak memory"), std::string::npos) << r.output;
+  for (const char* name : {"s0", "s1"}) {
+    const core::Points flow = io::points_from_array(io::read_npy(dir + "/flow/" + name + ".npy"), name, "flow");
+    ASSERT_EQ(flow.rows(), 400);
+    EXPECT_LT((flow.rowwise() - Eigen::RowVector3f(-0.5f, 0.f, 0.f)).cwiseAbs().maxCoeff(), 1e-4f) << name;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/flow/s2.npy"));  // the last sweep starts no pair
+}
+
+TEST(Cli, ConvertWritesALogAsPairFilesWithTheirEgoMotion) {
+  const std::string dir = temp_dir("convert_log");
+  const std::string log = write_sweeps_log(dir + "/log");
+  const CliRun r = run("convert " + log + " " + dir + "/pairs --format sweeps");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const core::FramePair pair = io::read_pair(dir + "/pairs/s1.npz");
+  EXPECT_EQ(pair.pos1.rows(), 400);
+  ASSERT_TRUE(pair.ego_motion.has_value());
+  EXPECT_NEAR((*pair.ego_motion)(0, 3), -0.5, 1e-9);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/pairs/s2.npz"));
+}
+
+TEST(Cli, UnrecognisedFoldersAndMisplacedLogOptionsAreOneLineErrors) {
+  const std::string dir = temp_dir("log_errors");
+  std::filesystem::create_directories(dir + "/empty");
+  CliRun r = run("infer " + dir + "/empty --ego-motion icp");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("not a driving log"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("av2 (sensors/lidar/*.feather)"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  r = run("convert " + dir + "/empty " + dir + "/out");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("not a driving log"), std::string::npos) << r.output;
+  r = run("infer " + dir + "/empty");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--model"), std::string::npos) << r.output;
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(100, 3));
+  r = run("infer " + dir + "/scene.npz --ego-motion icp --format kitti");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--format"), std::string::npos) << r.output;
+  r = run("infer " + dir + "/scene.npz --ego-motion icp --refine tto");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("needs --model"), std::string::npos) << r.output;
 }
 
 }  // namespace

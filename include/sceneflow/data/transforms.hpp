@@ -105,6 +105,10 @@ struct GroundRemovalOptions {
 Indices non_ground(const Points& points, const GroundRemovalOptions& options,
                    const std::vector<std::int32_t>* ground_labels = nullptr);
 
+/// The "ground" labels among one frame's labels (core::FramePair::labels or labels2), or nullptr: the
+/// `ground_labels` argument of non_ground.
+const std::vector<std::int32_t>* ground_labels(const std::map<std::string, std::vector<std::int32_t>>& labels);
+
 /// Removes ground points from both frames of a pair (flow and labels follow).
 core::FramePair remove_ground(const core::FramePair& pair, const GroundRemovalOptions& options);
 

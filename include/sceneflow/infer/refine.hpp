@@ -38,6 +38,13 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options);
 
+/// The flow without a network: every point moves with the ego motion of `ego` (ICP of the non-ground points, or the
+/// pair's poses), the points `ground` removes marked as ground; its ego_motion is set, as the clusters step's
+/// default for static structure. Throws core::Error for an empty frame or frame left empty by the ground removal,
+/// and as registration::estimate_ego_motion does.
+FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemovalOptions& ground,
+                             const registration::EgoMotionOptions& ego);
+
 /// The network's flow under `options`, refined by `refine`: fine-tuned on the pair first for tto, then the
 /// clusters step of refine_prediction.
 FlowPrediction predict_refined(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options,
