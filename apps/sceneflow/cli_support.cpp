@@ -131,6 +131,18 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "this distance (m; 0: only from the estimate), for objects moving beyond ICP's reach")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--cluster-radius", refine.clusters.cluster_radius,
+                  "--refine clusters: linking distance of the Euclidean clustering (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-min-points", refine.clusters.min_cluster_points,
+                  "--refine clusters: smallest cluster given its own motion")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-icp-ratio", refine.clusters.icp_ratio,
+                  "--refine clusters: ICP's motion replaces the estimate's where its score is at most this fraction")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
 }
 
 }  // namespace sceneflow::cli

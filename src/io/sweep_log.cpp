@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string_view>
@@ -235,7 +236,9 @@ std::optional<std::int64_t> parse_kitti_timestamp(std::string_view text) {
   double s = 0;
   const std::string copy(text);
   if (std::sscanf(copy.c_str(), "%d-%d-%d %d:%d:%lf", &y, &mo, &d, &h, &mi, &s) != 6) return std::nullopt;
-  if (mo < 1 || mo > 12 || d < 1 || d > 31 || h < 0 || h > 23 || mi < 0 || mi > 59 || !(s >= 0 && s < 61)) {
+  // Nanoseconds since 1970 fit int64 from 1677-09-21 to 2262-04-11: other years would overflow below.
+  if (y < 1678 || y > 2261 || mo < 1 || mo > 12 || d < 1 || d > 31 || h < 0 || h > 23 || mi < 0 || mi > 59 ||
+      !(s >= 0 && s < 61)) {
     return std::nullopt;
   }
   // Days from the civil date (proleptic Gregorian), Howard Hinnant's algorithm.
@@ -313,6 +316,7 @@ void index_kitti_raw(const fs::path& dir, std::vector<LogSweep>& sweeps, std::ve
     if (v.size() < 6) throw core::FileError(oxts[i].string(), "expected lat lon alt roll pitch yaw ... (30 numbers)");
     const double lat = v[0], lon = v[1], alt = v[2], roll = v[3], pitch = v[4], yaw = v[5];
     if (std::abs(lat) >= 90) throw core::FileError(oxts[i].string(), "latitude out of range");
+    if (std::abs(lon) > 180) throw core::FileError(oxts[i].string(), "longitude out of range");
     if (i == 0) scale = std::cos(lat * kPi / 180.0);
     Eigen::Matrix4d world_from_imu = Eigen::Matrix4d::Identity();
     world_from_imu(0, 3) = scale * lon * kPi * kEarthRadius / 180.0;
@@ -458,6 +462,12 @@ void index_nuscenes(const fs::path& dir, const std::string& scene_name, std::vec
     if (!ego_from_sensor.count(calibration) || !samples.count(string_member(d, "sample_token", data_path))) continue;
     const Json& time = member(d, "timestamp", data_path);
     if (!time.is_number_integer()) throw core::FileError(data_path.string(), "'timestamp' is not an integer");
+    // Microseconds, kept as nanoseconds (int64) below.
+    constexpr std::int64_t kMaxMicroseconds = std::numeric_limits<std::int64_t>::max() / 1000;
+    if (time.is_number_unsigned() ? time.get<std::uint64_t>() > static_cast<std::uint64_t>(kMaxMicroseconds)
+                                  : time.get<std::int64_t>() > kMaxMicroseconds || time.get<std::int64_t>() < -kMaxMicroseconds) {
+      throw core::FileError(data_path.string(), "'timestamp' " + time.dump() + " is out of range (microseconds)");
+    }
     entries.push_back({time.get<std::int64_t>(), string_member(d, "filename", data_path),
                        string_member(d, "ego_pose_token", data_path), calibration});
   }
@@ -571,7 +581,12 @@ core::FramePair SweepLog::pair(std::int64_t i) const {
   pair.pos1 = sweep(i).xyz;
   pair.pos2 = sweep(i + 1).xyz;
   if (a.pose && b.pose) pair.ego_motion = relative_motion(*a.pose, *b.pose);
-  if (a.timestamp_ns && b.timestamp_ns) pair.dt = static_cast<double>(*b.timestamp_ns - *a.timestamp_ns) * 1e-9;
+  if (a.timestamp_ns && b.timestamp_ns) {
+    // b is after a (checked when the log was read), but the difference of two int64 can exceed int64: subtract
+    // in uint64, where it is exact.
+    const std::uint64_t ns = static_cast<std::uint64_t>(*b.timestamp_ns) - static_cast<std::uint64_t>(*a.timestamp_ns);
+    pair.dt = static_cast<double>(ns) * 1e-9;
+  }
   if (annotations_ && a.timestamp_ns && b.timestamp_ns && pair.ego_motion) {
     detail::label_from_cuboids(*annotations_, *a.timestamp_ns, *b.timestamp_ns, pair);
   }

@@ -173,6 +173,66 @@ TEST(SweepLog, KittiRawWithoutCalibrationHasNoPoses) {
   EXPECT_NE(log.notes()[0].find("calib_imu_to_velo.txt"), std::string::npos);
 }
 
+// A raw drive with the given timestamps.txt, two sweeps and no oxts (fuzz_kitti_log findings).
+fs::path kitti_raw_drive(const testing::TempDir& dir, const std::string& timestamps) {
+  const fs::path drive(dir.path());
+  fs::create_directories(drive / "velodyne_points" / "data");
+  for (std::uint32_t i = 0; i < 2; ++i) {
+    write_kitti_bin((drive / "velodyne_points" / "data" / ("000000000" + std::to_string(i) + ".bin")).string(), sweep(i));
+  }
+  testing::write_text((drive / "velodyne_points" / "timestamps.txt").string(), timestamps);
+  return drive;
+}
+
+// Year 722011 is beyond int64 nanoseconds since 1970 (1677-09-21 .. 2262-04-11): an error naming the line, not an
+// overflow (fuzz_kitti_log).
+TEST(SweepLog, KittiRawTimestampBeyondTheNanosecondRangeIsAnError) {
+  testing::TempDir dir;
+  const fs::path drive =
+      kitti_raw_drive(dir, "2011-09-26 13:02:25.964389445\n722011-09-26 13:02:26.067888927\n");
+  expect_error_mentions<core::FileError>([&] { SweepLog(drive.string(), LogFormat::kKitti); },
+                                         {"timestamps.txt", "line 2", "722011-09-26"});
+  testing::write_text((drive / "velodyne_points" / "timestamps.txt").string(),
+                      "1677-09-26 13:02:25.964389445\n2011-09-26 13:02:26.067888927\n");
+  expect_error_mentions<core::FileError>([&] { SweepLog(drive.string(), LogFormat::kKitti); },
+                                         {"timestamps.txt", "line 1"});
+  testing::write_text((drive / "velodyne_points" / "timestamps.txt").string(),
+                      "1678-01-01 00:00:00.000000000\n2261-12-31 23:59:59.500000000\n");
+  const SweepLog log(drive.string(), LogFormat::kKitti);
+  ASSERT_TRUE(log.sweeps()[0].timestamp_ns && log.sweeps()[1].timestamp_ns);
+  EXPECT_EQ(*log.sweeps()[0].timestamp_ns, -9214560000LL * 1000000000LL);
+  EXPECT_EQ(*log.sweeps()[1].timestamp_ns, 9214646399LL * 1000000000LL + 500000000LL);
+}
+
+// Latitude was range-checked but longitude was not: 1e308° east put an infinite x into the pose (and NaN into the
+// ego motion).
+TEST(SweepLog, KittiRawLongitudeOutOfRangeIsAnError) {
+  testing::TempDir dir;
+  const fs::path drive = kitti_raw_drive(dir, "2011-09-26 13:02:25.964389445\n2011-09-26 13:02:26.067888927\n");
+  fs::create_directories(drive / "oxts" / "data");
+  testing::write_text((drive / "oxts" / "data" / "0000000000.txt").string(), "49.0 8.4 112.0 0 0 0\n");
+  testing::write_text((drive / "oxts" / "data" / "0000000001.txt").string(), "49.0 1e308 112.0 0 0 0\n");
+  testing::write_text((drive / "calib_imu_to_velo.txt").string(), "R: 1 0 0 0 1 0 0 0 1\nT: -0.81 0.32 -0.8\n");
+  expect_error_mentions<core::FileError>([&] { SweepLog(drive.string(), LogFormat::kKitti); },
+                                         {"0000000001.txt", "longitude out of range"});
+  testing::write_text((drive / "oxts" / "data" / "0000000001.txt").string(), "49.0 -180 112.0 0 0 0\n");
+  const SweepLog log(drive.string(), LogFormat::kKitti);
+  ASSERT_TRUE(log.pair(0).ego_motion.has_value());
+  EXPECT_TRUE(log.pair(0).ego_motion->allFinite());
+}
+
+// Times 1e10 s apart are 1e19 ns apart, more than int64 holds: dt is still exact, not a wrapped negative.
+TEST(SweepLog, DtOfTimesFurtherApartThanInt64Nanoseconds) {
+  testing::TempDir dir;
+  write_cloud(dir.file("a.bin"), sweep(0));
+  write_cloud(dir.file("b.bin"), sweep(1));
+  testing::write_text(dir.file("times.txt"), "-5000000000\n5000000000\n");
+  const SweepLog log(dir.path(), LogFormat::kSweeps);
+  const core::FramePair pair = log.pair(0);
+  ASSERT_TRUE(pair.dt.has_value());
+  EXPECT_NEAR(*pair.dt, 1e10, 1e-3);
+}
+
 TEST(SweepLog, PlainSweepsWithPosesAndTimes) {
   testing::TempDir dir;
   write_cloud(dir.file("a.ply"), sweep(0));
@@ -305,6 +365,22 @@ TEST_F(NuscenesLog, MalformedTablesNameTheFile) {
   testing::write_text((root_ / "v1.0-mini" / "sample.json").string(), "[{\"token\": ");
   expect_error_mentions<core::FileError>(
       [&] { SweepLog(root_.string(), LogFormat::kNuscenes, {}, "scene-0001"); }, {"sample.json", "invalid JSON"});
+}
+
+// nuScenes timestamps are microseconds, kept as int64 nanoseconds: one beyond ±9.2e15 µs (or an unsigned one
+// beyond int64) is an error naming the table, not an overflow.
+TEST_F(NuscenesLog, TimestampBeyondInt64NanosecondsIsAnError) {
+  for (const char* stamp : {"9300000000000000", "-9300000000000000", "18446744073709551615"}) {
+    testing::write_text((root_ / "v1.0-mini" / "sample_data.json").string(), std::string(R"([
+      {"token":"d0","sample_token":"a","ego_pose_token":"e0","calibrated_sensor_token":"cl","timestamp":)") + stamp +
+                                                                             R"(,
+       "filename":"samples/LIDAR_TOP/k0.pcd.bin","is_key_frame":true},
+      {"token":"d1","sample_token":"b","ego_pose_token":"e1","calibrated_sensor_token":"cl","timestamp":1050000,
+       "filename":"sweeps/LIDAR_TOP/s1.pcd.bin","is_key_frame":false}])");
+    expect_error_mentions<core::FileError>(
+        [&] { SweepLog(root_.string(), LogFormat::kNuscenes, {}, "scene-0001"); },
+        {"sample_data.json", "'timestamp' " + std::string(stamp), "out of range"});
+  }
 }
 
 // The Argoverse 2 log of tests/io/data/av2-log, written by an independent Feather writer

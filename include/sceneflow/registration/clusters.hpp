@@ -18,18 +18,21 @@ namespace sceneflow::registration {
 std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double radius, std::int64_t min_points);
 
 struct ClusterRefinementOptions {
-  /// Linking distance of the clustering (m) and the smallest cluster that is refined.
-  double cluster_radius = 0.5;
+  /// Linking distance of the clustering (m) and the smallest cluster that is refined. 1.25 m: chosen with
+  /// icp_ratio (below) on two tuning sets, never on a test split (docs/training.md, "Per-pair refinement").
+  double cluster_radius = 1.25;
   std::int64_t min_cluster_points = 10;
   /// ICP of each cluster into frame 2, started from the rigid fit of its flow.
   IcpOptions icp = {30, 1.0, 0.2, 0.8, 1e-5};
   /// A motion's score: the mean over the cluster of the distance from each moved point to its nearest
   /// frame-2 point, capped at this value (m), so that points with no counterpart (occlusion) do not decide.
   double score_cap = 0.5;
-  /// ICP's motion replaces the fit only where its score is at most this fraction of the fit's (chosen from
-  /// 1, 0.5, 0.3, 0.2 and 0.1 on the first 20 scenes of a kitti-like train split, never on a test split:
-  /// docs/training.md, "Per-pair refinement").
-  double icp_ratio = 0.3;
+  /// ICP's motion replaces the fit only where its score is at most this fraction of the fit's. 0.6 with a
+  /// 1.25 m cluster radius gave the lowest mean three-way EPE over the first 20 scenes of a kitti-like train split
+  /// and a nuscenes-like tuning split (seed 12, 20 pairs), from ratios 0.3–1 and radii 0.3–1.5 m (docs/training.md,
+  /// "Per-pair refinement"; 0.3 with 0.5 m was the choice before the frame-2 hypotheses, on the kitti-like split
+  /// alone).
+  double icp_ratio = 0.6;
   /// Motions beyond ICP's reach: the frame-2 clusters of similar size (half to twice the points) whose centroid
   /// lies within `search_radius` (m) of the cluster's centroid under the default motion each give a
   /// translation to start one more ICP from; the `max_hypotheses` nearest are tried (0: none), and the ICP
