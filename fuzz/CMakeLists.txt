@@ -24,7 +24,8 @@ target_link_libraries(sceneflow_io_fuzz PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD P
 target_compile_options(sceneflow_io_fuzz PRIVATE
   -fsanitize=fuzzer-no-link,${SCENEFLOW_FUZZ_SANITIZERS} ${SCENEFLOW_FUZZ_COMMON_FLAGS})
 
-foreach(format npy npz ply pcd bin feather)
+# The *_log targets write each input into a small log folder and read it with SweepLog (log_fuzz_support.hpp).
+foreach(format npy npz ply pcd bin feather kitti_log nuscenes_log av2_log)
   add_executable(fuzz_${format} ${format}_fuzzer.cpp)
   sceneflow_target_defaults(fuzz_${format})
   target_compile_options(fuzz_${format} PRIVATE
@@ -33,7 +34,21 @@ foreach(format npy npz ply pcd bin feather)
   target_link_libraries(fuzz_${format} PRIVATE sceneflow_io_fuzz)
 endforeach()
 
-# Writes the seed corpus (tiny valid files) into fuzz/corpus/<format>/.
+# fuzz_av2_log rebuilds the Argoverse 2 fixture log from memory: its files are embedded at build time.
+set(SCENEFLOW_AV2_FIXTURE ${PROJECT_SOURCE_DIR}/tests/io/data/av2-log)
+file(GLOB_RECURSE SCENEFLOW_AV2_FIXTURE_FILES CONFIGURE_DEPENDS ${SCENEFLOW_AV2_FIXTURE}/*)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/av2_fixture.inc
+  COMMAND ${CMAKE_COMMAND} -DDIR=${SCENEFLOW_AV2_FIXTURE} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/av2_fixture.inc
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
+  DEPENDS ${SCENEFLOW_AV2_FIXTURE_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
+  COMMENT "Embedding tests/io/data/av2-log for fuzz_av2_log"
+  VERBATIM)
+target_sources(fuzz_av2_log PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/av2_fixture.inc)
+target_include_directories(fuzz_av2_log PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
+# Writes the seed corpus (tiny valid files) into fuzz/corpus/<format>/; run from the source root (it reads
+# tests/io/data/av2-log for the av2_log seeds).
 add_executable(fuzz_make_corpus make_seed_corpus.cpp)
 sceneflow_target_defaults(fuzz_make_corpus)
 target_compile_options(fuzz_make_corpus PRIVATE -fsanitize=${SCENEFLOW_FUZZ_SANITIZERS})

@@ -1,10 +1,15 @@
 // Writes the fuzzers' seed corpus: a few tiny valid files per format family,
-// into <root>/<format>/ (default root: fuzz/corpus). Fixed values, so a
+// into <root>/<format>/ (default root: fuzz/corpus), and valid inputs of the
+// driving-log targets into <root>/{kitti,nuscenes,av2}_log/ (av2_log from the
+// fixture log, argv[2], default tests/io/data/av2-log). Fixed values, so a
 // rerun reproduces the same files.
 
 #include <cstdio>
 #include <filesystem>
 #include <string>
+
+#include "log_fuzz_support.hpp"
+#include "nuscenes_fixture.hpp"
 
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/flyingthings_npz.hpp"
@@ -52,10 +57,68 @@ std::string npy_text(std::string header, const std::string& data, int major) {
   return out + header + data;
 }
 
+/// A log fuzzer input: the mode byte, then the parts joined by the separator.
+std::string log_input(char mode, const std::vector<std::string>& parts) {
+  std::string out(1, mode);
+  for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? std::string(sceneflow::fuzz::kPartSeparator) : "") + parts[i];
+  return out;
+}
+
+// The driving-log fuzzers' seeds (see kitti_log_fuzzer.cpp, nuscenes_log_fuzzer.cpp, av2_log_fuzzer.cpp for the
+// modes); av2_log's are the files of the fixture log `av2_fixture` with their mode byte.
+void put_log_seeds(const std::string& root, const std::string& av2_fixture) {
+  for (const char* target : {"kitti_log", "nuscenes_log", "av2_log"}) std::filesystem::create_directories(root + "/" + target);
+  const std::string poses3 =
+      "1 0 0 0 0 1 0 0 0 0 1 0\n"
+      "0.9987502 0 0.0499792 0.1 0 1 0 0 -0.0499792 0 0.9987502 1.2\n"
+      "0.9950042 0 0.0998334 0.2 0 1 0 0 -0.0998334 0 0.9950042 2.5\n";
+  const std::string calib = "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nTr: 0 -1 0 -0.004 0 0 -1 -0.076 1 0 0 -0.27\n";
+  const std::string times3 = "0.000000e+00\n1.036000e-01\n2.073000e-01\n";
+  put_text(root + "/kitti_log/odometry_3.bin", log_input(4, {poses3, calib, times3}));
+  put_text(root + "/kitti_log/odometry_devkit_poses_2.bin",
+           log_input(16, {"1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 1.5\n"}));
+  const std::string stamps = "2011-09-26 13:02:25.964389445\n2011-09-26 13:02:26.067888927\n";
+  const std::string imu = "calib_time: 25-May-2012 16:47:16\nR: 1 0 0 0 1 0 0 0 1\nT: -0.81 0.32 -0.8\n";
+  const std::string rest = " 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 4 10 4 4 0\n";
+  put_text(root + "/kitti_log/raw_2.bin",
+           log_input(1, {stamps, imu, "49.0 8.4 112.0 0 0 1.5707963" + rest, "49.0 8.40001 112.05 0 0 1.5707963" + rest}));
+  put_text(root + "/kitti_log/raw_3_calib_up.bin",
+           log_input(1 | 4 | 16, {stamps + "2011-09-26 13:02:26.171388409\n", imu, "49.0 8.4 112.0 0 0 0" + rest,
+                                  "49.0 8.40001 112.0 0 0 0.01" + rest, "49.00001 8.40002 112.1 0.001 0 0.02" + rest}));
+  put_text(root + "/kitti_log/sweeps_3.bin", log_input(2 | 4, {poses3, "10.0\n10.05\n10.1\n"}));
+
+  for (std::size_t i = 0; i < sceneflow::fuzz::kNuscenesTables.size(); ++i) {
+    const auto& table = sceneflow::fuzz::kNuscenesTables[i];
+    put_text(root + "/nuscenes_log/" + std::string(table.name),
+             std::string(1, static_cast<char>(i)) + std::string(table.json));
+  }
+  core::PointCloud sweep;
+  sweep.xyz = points(3, 2.0f);
+  sweep.fields["intensity"] = {1, 2, 3};
+  sweep.fields["ring"] = {0, 1, 2};
+  const std::string tmp = root + "/nuscenes_log/.sweep";
+  io::write_nuscenes_bin(tmp, sweep);
+  const std::vector<std::uint8_t> sweep_bytes = io::read_file_bytes(tmp);
+  std::filesystem::remove(tmp);
+  put_text(root + "/nuscenes_log/k0.pcd.bin", "\x06" + std::string(sweep_bytes.begin(), sweep_bytes.end()));
+  put_text(root + "/nuscenes_log/s1_scene_from_tables.pcd.bin",
+           "\x1f" + std::string(sweep_bytes.begin(), sweep_bytes.end()));
+
+  const char* av2_files[] = {"city_SE3_egovehicle.feather", "annotations.feather", "sensors/lidar/1000000000.feather",
+                             "sensors/lidar/1100000000.feather"};
+  for (char mode = 0; mode < 5; ++mode) {
+    const std::vector<std::uint8_t> bytes = io::read_file_bytes(av2_fixture + "/" + av2_files[mode == 4 ? 3 : mode]);
+    put_text(root + "/av2_log/" + std::to_string(static_cast<int>(mode)) + "_" +
+                 std::filesystem::path(av2_files[mode == 4 ? 3 : mode]).filename().string(),
+             std::string(1, mode) + std::string(bytes.begin(), bytes.end()));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string root = argc > 1 ? argv[1] : "fuzz/corpus";
+  const std::string av2_fixture = argc > 2 ? argv[2] : "tests/io/data/av2-log";
   for (const char* format : {"npy", "npz", "ply", "pcd", "bin"}) std::filesystem::create_directories(root + "/" + format);
 
   put(root + "/npy/f4_4x3.npy", io::serialize_npy(io::NpyArray::from_vector<float>(
@@ -116,6 +179,7 @@ int main(int argc, char** argv) {
   }());
   // fuzz/corpus/feather/ is not written here (the library writes no Arrow files): it holds copies of the
   // Arrow JS fixtures in tests/io/data/ and two LZ4/ZSTD files from the builder in tests/io/feather_test.cpp.
+  put_log_seeds(root, av2_fixture);
   std::printf("seed corpus written under %s\n", root.c_str());
   return 0;
 }

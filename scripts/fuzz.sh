@@ -6,6 +6,12 @@
 #   scripts/fuzz.sh                      all targets, 60 s each
 #   FUZZ_SECONDS=300 scripts/fuzz.sh ply pcd
 #
+# Targets: npy npz ply pcd bin feather (one file's bytes each), and the driving-log readers (SweepLog), which
+# write each input into a small log under /dev/shm/sceneflow_fuzz_<pid>/: kitti_log (KITTI odometry/raw index
+# files, plain-sweeps poses.txt/times.txt, read_poses), nuscenes_log (one JSON table or .pcd.bin sweep of a
+# tiny dataroot), av2_log (one Feather file of a copy of tests/io/data/av2-log). SCENEFLOW_FUZZ_VERBOSE=1
+# makes the log targets print what an input reads to (build-fuzz/fuzz/fuzz_kitti_log <file>).
+#
 # Findings (crash-*, leak-*, timeout-*, oom-* inputs) land in
 # build-fuzz/fuzz-artifacts/<target>/; the growing corpus in
 # build-fuzz/fuzz-corpus/<target>/ (seeded from fuzz/corpus/<target>/).
@@ -15,7 +21,7 @@ seconds=${FUZZ_SECONDS:-60}
 build=${FUZZ_BUILD_DIR:-build-fuzz}
 jobs=${FUZZ_JOBS:-2}
 targets=("$@")
-if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin feather); fi
+if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin feather kitti_log nuscenes_log av2_log); fi
 
 generator=()
 if [[ ! -f "$build/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
@@ -40,7 +46,7 @@ for target in "${targets[@]}"; do
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
   findings=$(find "$artifacts" -type f | wc -l)
-  summary+=("$(printf '%-6s %12s %10s %8s %9s %4s' "$target" "${runs:-?}" "${rate:-?}" "${cov:-?}" "$findings" "$rc")")
+  summary+=("$(printf '%-12s %12s %10s %8s %9s %4s' "$target" "${runs:-?}" "${rate:-?}" "${cov:-?}" "$findings" "$rc")")
   if [[ $rc -ne 0 || $findings -ne 0 ]]; then
     status=1
     echo "   finding(s) in $artifacts (log: $log)"
@@ -49,6 +55,6 @@ for target in "${targets[@]}"; do
 done
 
 echo
-printf '%-6s %12s %10s %8s %9s %4s\n' target executions exec/s coverage findings rc
+printf '%-12s %12s %10s %8s %9s %4s\n' target executions exec/s coverage findings rc
 printf '%s\n' "${summary[@]}"
 exit $status

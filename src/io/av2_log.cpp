@@ -19,7 +19,12 @@ namespace fs = std::filesystem;
 
 Eigen::Matrix4d rigid_from_quaternion(double qw, double qx, double qy, double qz, double tx, double ty, double tz) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+  // Scaled by the largest component first: the norm of a quaternion with components near 1e154 overflows.
+  const double scale = std::max({std::abs(qw), std::abs(qx), std::abs(qy), std::abs(qz)});
+  if (scale > 0) {
+    m.topLeftCorner<3, 3>() =
+        Eigen::Quaterniond(qw / scale, qx / scale, qy / scale, qz / scale).normalized().toRotationMatrix();
+  }
   m(0, 3) = tx;
   m(1, 3) = ty;
   m(2, 3) = tz;

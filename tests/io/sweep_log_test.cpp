@@ -351,6 +351,17 @@ TEST_F(NuscenesLog, ReadsOneSceneInTimeOrderWithLidarPoses) {
   EXPECT_EQ(SweepLog(root_.string(), LogFormat::kNuscenes, {}, "scene-0002").size(), 2);
 }
 
+// Quaternions are normalised however they are scaled: components of 1e200 give the same rotation as 0.707.
+TEST_F(NuscenesLog, HugeQuaternionComponentsStillGiveTheRotation) {
+  const core::FramePair before = SweepLog(root_.string(), LogFormat::kNuscenes, {}, "scene-0001").pair(1);
+  testing::write_text((root_ / "v1.0-mini" / "calibrated_sensor.json").string(),
+                      R"([{"token":"cl","sensor_token":"lid","translation":[0.9,0,1.8],"rotation":[1e200,0,0,1e200]},
+                          {"token":"cc","sensor_token":"cam","translation":[1,0,1.5],"rotation":[1,0,0,0]}])");
+  const core::FramePair after = SweepLog(root_.string(), LogFormat::kNuscenes, {}, "scene-0001").pair(1);
+  ASSERT_TRUE(before.ego_motion && after.ego_motion);
+  expect_near(*after.ego_motion, *before.ego_motion, 1e-9);
+}
+
 TEST_F(NuscenesLog, SceneMustBeNamedWhenThereAreSeveral) {
   expect_error_mentions<core::FileError>([&] { SweepLog(root_.string(), LogFormat::kNuscenes); },
                                                   {"scene.json", "2 scenes", "scene-0001"});
