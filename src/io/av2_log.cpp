@@ -31,12 +31,14 @@ Eigen::Matrix4d rigid_from_quaternion(double qw, double qx, double qy, double qz
   return m;
 }
 
-namespace {
-
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
+Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& m) {
+  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
+  inv.topLeftCorner<3, 3>() = m.topLeftCorner<3, 3>().transpose();
+  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * m.topRightCorner<3, 1>();
+  return inv;
 }
+
+namespace {
 
 // The seven pose columns (qw qx qy qz tx_m ty_m tz_m) of row i as a rigid transform; FileError on a non-finite
 // value or a zero quaternion.
@@ -64,13 +66,6 @@ struct PoseColumns {
     return rigid_from_quaternion(qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i]);
   }
 };
-
-Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& m) {
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = m.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * m.topRightCorner<3, 1>();
-  return inv;
-}
 
 std::unique_ptr<LogAnnotations> read_annotations(const fs::path& path) {
   const std::string name = path.string();

@@ -56,20 +56,15 @@ bool is_dir(const fs::path& p) {
   return fs::is_directory(p, ec);
 }
 
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
-}
-
 // The nuScenes table folder of `directory`: the folder itself when it holds sample_data.json, else its one
 // v1.0-* subfolder that does. Empty when there is none.
 fs::path nuscenes_table_dir(const fs::path& directory, bool throw_on_several) {
-  if (is_file(directory / "sample_data.json")) return directory;
+  if (detail::is_file(directory / "sample_data.json")) return directory;
   std::vector<fs::path> found;
   std::error_code ec;
   for (fs::directory_iterator it(directory, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name.rfind("v1.0", 0) == 0 && is_file(it->path() / "sample_data.json")) found.push_back(it->path());
+    if (name.rfind("v1.0", 0) == 0 && detail::is_file(it->path() / "sample_data.json")) found.push_back(it->path());
   }
   std::sort(found.begin(), found.end());
   if (found.size() > 1 && throw_on_several) {
@@ -103,7 +98,7 @@ std::vector<fs::path> files_ending_in(const fs::path& dir, const std::string& su
     if (ec) throw core::FileError(dir.string(), "cannot list the folder: " + ec.message());
     const std::string name = it->path().filename().string();
     if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
-        is_file(it->path())) {
+        detail::is_file(it->path())) {
       files.push_back(it->path());
     }
   }
@@ -173,13 +168,6 @@ void attach_poses(const fs::path& path, const std::vector<Eigen::Matrix4d>& pose
   for (std::size_t i = 0; i < poses.size(); ++i) sweeps[i].pose = poses[i];
 }
 
-Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& m) {
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = m.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * m.topRightCorner<3, 1>();
-  return inv;
-}
-
 // "key: numbers..." lines of a KITTI calibration file.
 std::optional<std::vector<double>> calib_entry(const fs::path& path, const std::string& key) {
   const std::vector<std::string> lines = read_lines(path);
@@ -192,15 +180,19 @@ std::optional<std::vector<double>> calib_entry(const fs::path& path, const std::
   return std::nullopt;
 }
 
+void check_rotation(const Eigen::Matrix4d& m, const fs::path& path, const std::string& what) {
+  const Eigen::Matrix3d rot = m.topLeftCorner<3, 3>();
+  if ((rot.transpose() * rot - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || rot.determinant() <= 0) {
+    throw core::FileError(path.string(), what + ": the 3x3 block is not a rotation");
+  }
+}
+
 Eigen::Matrix4d rigid_from_rows(const std::vector<double>& v, const fs::path& path, const std::string& what) {
   if (v.size() != 12) throw core::FileError(path.string(), what + ": expected 12 numbers (a 3x4 transform)");
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<std::size_t>(r * 4 + c)];
-  const Eigen::Matrix3d rot = m.topLeftCorner<3, 3>();
-  if ((rot.transpose() * rot - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || rot.determinant() <= 0) {
-    throw core::FileError(path.string(), what + ": the 3x3 block is not a rotation");
-  }
+  check_rotation(m, path, what);
   return m;
 }
 
@@ -209,17 +201,17 @@ Eigen::Matrix4d rigid_from_rows(const std::vector<double>& v, const fs::path& pa
 // Odometry sequence: velodyne/*.bin, poses (camera 0, world-from-camera) mapped to the LiDAR by calib.txt's Tr.
 void index_kitti_odometry(const fs::path& dir, std::vector<LogSweep>& sweeps, std::vector<std::string>& notes) {
   for (const fs::path& p : files_ending_in(dir / "velodyne", ".bin")) sweeps.push_back({p.string(), stem_of(p, ".bin"), {}, {}});
-  if (is_file(dir / "times.txt")) read_times(dir / "times.txt", sweeps);
+  if (detail::is_file(dir / "times.txt")) read_times(dir / "times.txt", sweeps);
   fs::path poses_path = dir / "poses.txt";
-  if (!is_file(poses_path)) poses_path = dir.parent_path().parent_path() / "poses" / (dir.filename().string() + ".txt");
-  if (!is_file(poses_path)) {
+  if (!detail::is_file(poses_path)) poses_path = dir.parent_path().parent_path() / "poses" / (dir.filename().string() + ".txt");
+  if (!detail::is_file(poses_path)) {
     notes.push_back("no poses.txt (nor ../../poses/" + dir.filename().string() + ".txt): the log has no poses");
     return;
   }
   std::vector<Eigen::Matrix4d> poses = read_poses(poses_path.string());
   const fs::path calib = dir / "calib.txt";
   std::optional<std::vector<double>> tr;
-  if (is_file(calib)) tr = calib_entry(calib, "Tr");
+  if (detail::is_file(calib)) tr = calib_entry(calib, "Tr");
   if (tr) {
     // The poses are camera 0's: world_from_velo = world_from_cam0 · cam0_from_velo.
     const Eigen::Matrix4d cam_from_velo = rigid_from_rows(*tr, calib, "Tr");
@@ -259,7 +251,7 @@ void index_kitti_raw(const fs::path& dir, std::vector<LogSweep>& sweeps, std::ve
   const fs::path data = dir / "velodyne_points" / "data";
   for (const fs::path& p : files_ending_in(data, ".bin")) sweeps.push_back({p.string(), stem_of(p, ".bin"), {}, {}});
   const fs::path stamps = dir / "velodyne_points" / "timestamps.txt";
-  if (is_file(stamps)) {
+  if (detail::is_file(stamps)) {
     const std::vector<std::string> lines = read_lines(stamps);
     if (lines.size() != sweeps.size()) {
       throw core::FileError(stamps.string(), "has " + std::to_string(lines.size()) + " timestamps for " +
@@ -279,8 +271,8 @@ void index_kitti_raw(const fs::path& dir, std::vector<LogSweep>& sweeps, std::ve
     return;
   }
   fs::path calib = dir / "calib_imu_to_velo.txt";
-  if (!is_file(calib)) calib = dir.parent_path() / "calib_imu_to_velo.txt";
-  if (!is_file(calib)) {
+  if (!detail::is_file(calib)) calib = dir.parent_path() / "calib_imu_to_velo.txt";
+  if (!detail::is_file(calib)) {
     notes.push_back("no calib_imu_to_velo.txt here or one folder up: the GPS/IMU poses cannot be moved to the "
                     "LiDAR, so the log has no poses");
     return;
@@ -295,11 +287,8 @@ void index_kitti_raw(const fs::path& dir, std::vector<LogSweep>& sweeps, std::ve
     for (int j = 0; j < 3; ++j) velo_from_imu(i, j) = (*r)[static_cast<std::size_t>(i * 3 + j)];
     velo_from_imu(i, 3) = (*t)[static_cast<std::size_t>(i)];
   }
-  rigid_from_rows({velo_from_imu(0, 0), velo_from_imu(0, 1), velo_from_imu(0, 2), velo_from_imu(0, 3),
-                   velo_from_imu(1, 0), velo_from_imu(1, 1), velo_from_imu(1, 2), velo_from_imu(1, 3),
-                   velo_from_imu(2, 0), velo_from_imu(2, 1), velo_from_imu(2, 2), velo_from_imu(2, 3)},
-                  calib, "R");
-  const Eigen::Matrix4d imu_from_velo = inverse_rigid(velo_from_imu);
+  check_rotation(velo_from_imu, calib, "R");
+  const Eigen::Matrix4d imu_from_velo = detail::inverse_rigid(velo_from_imu);
 
   const std::vector<fs::path> oxts = files_ending_in(oxts_dir, ".txt");
   if (oxts.size() != sweeps.size()) {
@@ -345,8 +334,8 @@ void index_sweeps(const fs::path& dir, const ReadOptions& options, std::vector<L
     }
     sweeps.push_back({p, name, {}, {}});
   }
-  if (is_file(dir / "poses.txt")) attach_poses(dir / "poses.txt", read_poses((dir / "poses.txt").string()), sweeps);
-  if (is_file(dir / "times.txt")) read_times(dir / "times.txt", sweeps);
+  if (detail::is_file(dir / "poses.txt")) attach_poses(dir / "poses.txt", read_poses((dir / "poses.txt").string()), sweeps);
+  if (detail::is_file(dir / "times.txt")) read_times(dir / "times.txt", sweeps);
 }
 
 // --- nuScenes --------------------------------------------------------------------------------------------------
@@ -485,7 +474,7 @@ void index_nuscenes(const fs::path& dir, const std::string& scene_name, std::vec
   std::int64_t missing = 0;
   for (const Entry& e : entries) {
     const fs::path file = where.dataroot / e.file;
-    if (!is_file(file)) {
+    if (!detail::is_file(file)) {
       ++missing;
       continue;
     }

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -43,6 +44,15 @@ core::PointCloud read_av2_sweep(const std::string& path, const ReadOptions& opti
 /// Ground-truth flow of `pair` (pos1 at t1, ego motion set) from the cuboids at t1 and t2: a point inside a
 /// cuboid moves with its track (invalid where the track is missing at t2), every other point with the ego motion.
 void label_from_cuboids(const LogAnnotations& annotations, std::int64_t t1, std::int64_t t2, core::FramePair& pair);
+
+/// True for an existing regular file (errors read as false).
+inline bool is_file(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(p, ec);
+}
+
+/// The inverse of a rigid transform [R t; 0 1]: [Rᵀ −Rᵀt; 0 1].
+Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& m);
 
 /// A rigid transform from a unit quaternion (w, x, y, z; normalised here) and a translation.
 Eigen::Matrix4d rigid_from_quaternion(double qw, double qx, double qy, double qz, double tx, double ty, double tz);
