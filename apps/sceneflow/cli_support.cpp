@@ -117,6 +117,14 @@ std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, con
   return logs;
 }
 
+void add_icp_metric_option(CLI::App* cmd, std::string& metric) {
+  cmd->add_option("--icp-metric", metric,
+                  "What ICP (--baseline icp, --ego-motion icp) minimises: point-to-plane (robust, from the "
+                  "point-to-point answer) or point-to-point alone (the classic baseline)")
+      ->check(CLI::IsMember({"point-to-plane", "point-to-point"}))
+      ->capture_default_str();
+}
+
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
   infer::TestTimeOptions& tto = refine.tto;
   cmd->add_option("--tto-steps", tto.steps, "Adam steps of --refine tto on each pair")

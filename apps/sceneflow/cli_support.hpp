@@ -38,6 +38,9 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);
 
+/// --icp-metric point-to-plane|point-to-point: what ICP (the baseline and --ego-motion icp) minimises.
+void add_icp_metric_option(CLI::App* cmd, std::string& metric);
+
 /// One log of a log folder, with the name its outputs go under ("" for a single log).
 struct NamedLog {
   std::string name;

@@ -29,6 +29,7 @@ struct EvalArgs {
   std::vector<std::string> models;
   std::vector<std::string> baselines;
   std::vector<std::string> ego_motions;
+  std::string icp_metric = "point-to-plane";
   std::vector<std::string> refinements;
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   infer::NsfpOptions nsfp;
@@ -148,6 +149,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.max_range_m = a.max_range;
   inference.fov_deg = a.fov;
   inference.device = checked_device(global);
+  inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   nn::configure_allocator();
 
   std::vector<Method> methods;
@@ -169,7 +171,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     if (b == "zero") {
       methods.push_back({"zero flow", "zero", eval::zero_flow_predictor(ground)});
     } else if (b == "icp") {
-      methods.push_back({"ICP rigid", "icp", eval::icp_predictor(ground)});
+      methods.push_back({"ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp)});
     } else if (b == "mean-flow") {
       const std::string from = mean_flow_source(a);
       const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
@@ -227,6 +229,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                         {"moving_threshold", a.moving_threshold},
                         {"methods", nlohmann::json::array()}};
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
+  out["icp_metric"] = a.icp_metric;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
   std::vector<eval::EvalResult> results;
   std::vector<double> seconds_per_pair;
@@ -301,6 +304,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "Ego-motion compensation before each model (repeatable, each scored): none (the paper's setting), "
                   "icp (ICP of the non-ground points), poses (the poses stored in the pair files)")
       ->check(CLI::IsMember({"none", "icp", "poses"}));
+  add_icp_metric_option(cmd, a->icp_metric);
   cmd->add_option("--refine", a->refinements,
                   "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
                   "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "

@@ -1,10 +1,132 @@
 #include "sceneflow/registration/icp.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "sceneflow/core/error.hpp"
+
 namespace sceneflow::registration {
+
+IcpMetric parse_icp_metric(const std::string& text, const std::string& key) {
+  if (text == "point-to-point") return IcpMetric::kPointToPoint;
+  if (text == "point-to-plane") return IcpMetric::kPointToPlane;
+  throw core::ConfigError(key, "unknown ICP metric '" + text + "' (expected point-to-point or point-to-plane)");
+}
+
+std::string to_string(IcpMetric metric) {
+  return metric == IcpMetric::kPointToPlane ? "point-to-plane" : "point-to-point";
+}
+
+namespace {
+
+// Surface normals of target points, fitted on first use and kept (ICP matches the same points again and
+// again; most of a sweep is never matched).
+class TargetNormals {
+ public:
+  TargetNormals(const PointIndex& tree, int neighbours)
+      : tree_(tree),
+        neighbours_(std::max(3, neighbours)),
+        state_(static_cast<std::size_t>(tree.size()), kUnknown),
+        normals_(static_cast<std::size_t>(tree.size())) {}
+
+  // The unit normal at target point i, or nullptr where its neighbourhood is not a surface.
+  const Eigen::Vector3d* at(std::int64_t i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (state_[k] == kUnknown) state_[k] = fit(i, normals_[k]) ? kSurface : kNoSurface;
+    return state_[k] == kSurface ? &normals_[k] : nullptr;
+  }
+
+ private:
+  enum State : unsigned char { kUnknown, kSurface, kNoSurface };
+
+  bool fit(std::int64_t i, Eigen::Vector3d& normal) {
+    const core::Points& points = tree_.points();
+    const float query[3] = {points(i, 0), points(i, 1), points(i, 2)};
+    tree_.nearest(query, neighbours_, found_);
+    if (found_.size() < 3) return false;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const std::int64_t j : found_) mean += points.row(j).transpose().cast<double>();
+    mean /= static_cast<double>(found_.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const std::int64_t j : found_) {
+      const Eigen::Vector3d d = points.row(j).transpose().cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+    // A surface: spread in two directions (not the points of one ring, a line) and flat in the third.
+    if (!(lambda(1) > 0.05 * lambda(2)) || !(lambda(0) < 0.2 * lambda(1))) return false;
+    normal = eig.eigenvectors().col(0);
+    return true;
+  }
+
+  const PointIndex& tree_;
+  int neighbours_;
+  std::vector<State> state_;
+  std::vector<Eigen::Vector3d> normals_;
+  std::vector<std::int64_t> found_;
+};
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// One Gauss-Newton step of point-to-plane ICP (point-to-point for pairs without a normal), linearised at the
+// moved source points: the update (ΔR, Δt) with ΔR·p + Δt ≈ q, applied after `motion`.
+RigidMotion plane_step(const core::Points& moved, const core::Points& target, const std::vector<std::int64_t>& source,
+                       const std::vector<std::int64_t>& matched, TargetNormals& normals, const RigidMotion& motion,
+                       double sigma) {
+  const double s2 = sigma * sigma;
+  // Geman-McClure weights (iteratively reweighted least squares): 1 at r = 0, 1/4 at r = σ.
+  const auto weight = [s2](double r2) { return s2 > 0 ? s2 * s2 / ((s2 + r2) * (s2 + r2)) : 1.0; };
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  // Linearise about the centroid of the matches: better conditioned than about the sensor.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const std::int64_t i : source) centre += moved.row(i).transpose().cast<double>();
+  centre /= static_cast<double>(source.size());
+  for (std::size_t k = 0; k < source.size(); ++k) {
+    const Eigen::Vector3d p = moved.row(source[k]).transpose().cast<double>() - centre;
+    const Eigen::Vector3d q = target.row(matched[k]).transpose().cast<double>() - centre;
+    // p + ω×p + Δt = p − [p]×ω + Δt.
+    if (const Eigen::Vector3d* n = normals.at(matched[k])) {
+      Eigen::Matrix<double, 6, 1> j;
+      j << p.cross(*n), *n;
+      const double r = n->dot(p - q);
+      const double w = weight(r * r);
+      a.noalias() += w * j * j.transpose();
+      b.noalias() += w * j * r;
+    } else {
+      Eigen::Matrix<double, 3, 6> j;
+      j << -skew(p), Eigen::Matrix3d::Identity();
+      const double w = weight((p - q).squaredNorm());
+      a.noalias() += w * j.transpose() * j;
+      b.noalias() += w * j.transpose() * (p - q);
+    }
+  }
+  // A whisper of damping keeps directions the scene does not constrain (a straight tunnel) where they were.
+  a.diagonal().array() += 1e-9 * std::max(1.0, a.trace());
+  const Eigen::Matrix<double, 6, 1> x = a.ldlt().solve(-b);
+  if (!x.allFinite()) return motion;
+  const Eigen::Vector3d omega = x.head<3>();
+  const double angle = omega.norm();
+  const Eigen::Matrix3d dr =
+      angle > 0 ? Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  // About the centroid c: x ↦ ΔR·(x − c) + c + Δt.
+  const Eigen::Vector3d dt = x.tail<3>() + centre - dr * centre;
+  RigidMotion next;
+  next.rotation = (dr * motion.rotation.cast<double>()).cast<float>();
+  next.translation = (dr * motion.translation.cast<double>() + dt).cast<float>();
+  return next;
+}
+
+}  // namespace
 
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& o) {
   if (source.rows() == 0 || target.rows() == 0) return RigidMotion();
@@ -16,7 +138,16 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
   RigidMotion motion = initial;
   if (source.rows() == 0 || tree.size() == 0) return motion;
   const core::Points& target = tree.points();
+  TargetNormals normals(tree, o.normal_neighbours);
   double limit = o.initial_distance;
+  if (o.metric == IcpMetric::kPointToPlane) {
+    // Point-to-plane has a narrow basin: a pair on a wall along the motion fits whatever the motion along it,
+    // so robust weights would keep the offsets that matter at zero weight. Point-to-point finds the basin.
+    IcpOptions coarse = o;
+    coarse.metric = IcpMetric::kPointToPoint;
+    motion = icp_rigid_motion(source, tree, coarse, initial);
+    limit = o.final_distance;
+  }
   std::vector<std::int64_t> matched_source, matched_target;
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     const core::Points moved = motion.apply(source);
@@ -33,7 +164,9 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
     }
     if (matched_source.size() < 3) break;
     const RigidMotion next =
-        fit_rigid_motion(core::select_rows(source, matched_source), core::select_rows(target, matched_target));
+        o.metric == IcpMetric::kPointToPlane
+            ? plane_step(moved, target, matched_source, matched_target, normals, motion, o.robust_scale)
+            : fit_rigid_motion(core::select_rows(source, matched_source), core::select_rows(target, matched_target));
     // Largest displacement of a source point between the old and new estimate.
     const double change = (next.apply(source) - moved).rowwise().norm().maxCoeff();
     motion = next;

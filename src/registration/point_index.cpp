@@ -52,6 +52,15 @@ PointIndex::Neighbour PointIndex::nearest(const float query[3]) const {
   return n;
 }
 
+void PointIndex::nearest(const float query[3], int k, std::vector<std::int64_t>& out) const {
+  out.clear();
+  if (!tree_ || k <= 0) return;
+  std::vector<std::uint32_t> index(static_cast<std::size_t>(k));
+  std::vector<float> dist2(static_cast<std::size_t>(k));
+  const std::size_t found = tree_->index.knnSearch(query, static_cast<std::size_t>(k), index.data(), dist2.data());
+  out.assign(index.begin(), index.begin() + static_cast<std::ptrdiff_t>(found));
+}
+
 void PointIndex::within(const float query[3], float radius, std::vector<std::int64_t>& out) const {
   out.clear();
   if (!tree_) return;

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "sceneflow/core/error.hpp"
 #include "support/rigid_motions.hpp"
 
 namespace sceneflow::registration {
@@ -63,6 +64,94 @@ TEST(Icp, EmptyOrTooFewPairsGiveTheIdentity) {
   far.array() += 100.f;  // nothing within the correspondence limit
   const RigidMotion b = icp_rigid_motion(scene(10, 6), far);
   EXPECT_TRUE(b.translation.isZero());
+}
+
+// Two walls and a floor (normals x, y, z) sampled on a 0.5 m grid starting at `offset` along each plane's two
+// axes, as two sweeps sample one surface at different places; plus, if `box`, a 1 m box of 0.1 m spacing.
+core::Points gridded_room(float offset, bool box) {
+  std::vector<Eigen::Vector3f> points;
+  for (int a = 0; a < 24; ++a) {
+    for (int b = 0; b < 24; ++b) {
+      const float u = -6.f + offset + 0.5f * static_cast<float>(a);
+      const float v = -6.f + offset + 0.5f * static_cast<float>(b);
+      points.emplace_back(-6.f, u, v);  // wall, normal x
+      points.emplace_back(u, 6.f, v);   // wall, normal y
+      points.emplace_back(u, v, -6.f);  // floor, normal z
+    }
+  }
+  if (box) {
+    for (int a = 0; a <= 10; ++a) {
+      for (int b = 0; b <= 10; ++b) {
+        for (int c = 0; c <= 10; ++c) {
+          if (a % 10 != 0 && b % 10 != 0 && c % 10 != 0) continue;  // the box's faces only
+          points.emplace_back(1.f + 0.1f * static_cast<float>(a), 1.f + 0.1f * static_cast<float>(b),
+                              -2.f + 0.1f * static_cast<float>(c));
+        }
+      }
+    }
+  }
+  core::Points p(static_cast<Eigen::Index>(points.size()), 3);
+  for (std::size_t i = 0; i < points.size(); ++i) p.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
+  return p;
+}
+
+double motion_error(const RigidMotion& got, const RigidMotion& truth, const core::Points& points) {
+  return (got.apply(points) - truth.apply(points)).rowwise().norm().maxCoeff();
+}
+
+IcpOptions with_metric(IcpMetric metric) {
+  IcpOptions o;
+  o.metric = metric;
+  return o;
+}
+
+TEST(Icp, PointToPlaneRemovesTheBiasOfResampledSurfaces) {
+  // Frame 2 samples every surface 0.15 m along its grid from frame 1's samples: the nearest point of each
+  // sample is offset along the surface, which pulls point-to-point ICP off the true motion; point-to-plane
+  // residuals measure only the distance across the surface.
+  const core::Points source = gridded_room(0.f, false);
+  const RigidMotion truth = yaw_motion(0.02f, {0.6f, -0.3f, 0.05f});
+  const core::Points target = truth.apply(gridded_room(0.15f, false));
+  const double point =
+      motion_error(icp_rigid_motion(source, target, with_metric(IcpMetric::kPointToPoint)), truth, source);
+  const double plane =
+      motion_error(icp_rigid_motion(source, target, with_metric(IcpMetric::kPointToPlane)), truth, source);
+  // (What is left of point-to-plane's error comes from the edges, where a neighbourhood spans two planes.)
+  EXPECT_GT(point, 0.1) << "plane " << plane;
+  EXPECT_LT(plane, 0.01) << "point " << point;
+}
+
+TEST(Icp, RobustPointToPlaneIgnoresAnObjectThatMoved) {
+  // A box (a fifth of the points) moves 0.2 m more than the room: within the correspondence limit, so
+  // point-to-point ICP averages it in; the robust weights of point-to-plane leave it out.
+  const RigidMotion truth = yaw_motion(-0.01f, {0.8f, 0.1f, 0.f});
+  const core::Points source = gridded_room(0.f, true);
+  core::Points moved_scene = gridded_room(0.f, true);
+  const Eigen::Index room = gridded_room(0.f, false).rows();
+  moved_scene.bottomRows(moved_scene.rows() - room).col(0).array() += 0.2f;
+  const core::Points target = truth.apply(moved_scene);
+  const core::Points walls = source.topRows(room);
+  const double point =
+      motion_error(icp_rigid_motion(source, target, with_metric(IcpMetric::kPointToPoint)), truth, walls);
+  const double plane =
+      motion_error(icp_rigid_motion(source, target, with_metric(IcpMetric::kPointToPlane)), truth, walls);
+  EXPECT_GT(point, 0.02);
+  EXPECT_LT(plane, 0.005);
+  IcpOptions plain = with_metric(IcpMetric::kPointToPlane);
+  plain.robust_scale = 0.0;  // every pair within the limit weighs alike: the box pulls again
+  EXPECT_GT(motion_error(icp_rigid_motion(source, target, plain), truth, walls), 2.0 * plane);
+}
+
+TEST(Icp, MetricNamesParseAndUnknownOnesNameTheKey) {
+  for (const IcpMetric m : {IcpMetric::kPointToPoint, IcpMetric::kPointToPlane}) {
+    EXPECT_EQ(parse_icp_metric(to_string(m)), m);
+  }
+  try {
+    parse_icp_metric("point-to-line", "--icp-metric");
+    FAIL() << "no error";
+  } catch (const core::ConfigError& e) {
+    EXPECT_EQ(e.key(), "--icp-metric");
+  }
 }
 
 }  // namespace

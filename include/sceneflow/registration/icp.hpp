@@ -1,12 +1,31 @@
 #pragma once
-/// Point-to-point ICP (Besl & McKay): the best single rigid motion between two sweeps, the "ego-motion only"
-/// baseline of scene-flow evaluation and the `icp` ego-motion stage of inference and training.
+/// ICP: the best single rigid motion between two sweeps, the "ego-motion only" baseline of scene-flow
+/// evaluation and the `icp` ego-motion stage of inference and training. Point-to-point (Besl & McKay) or
+/// point-to-plane (Chen & Medioni).
+
+#include <string>
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/registration/point_index.hpp"
 #include "sceneflow/registration/rigid_motion.hpp"
 
 namespace sceneflow::registration {
+
+/// What a matched pair (moved source point p, nearest target point q) contributes to the fit.
+enum class IcpMetric {
+  /// ‖p − q‖², solved in closed form (Kabsch). Two sweeps never sample a surface at the same places, so on
+  /// sparse LiDAR rings the nearest point is offset along the surface and biases the fit.
+  kPointToPoint,
+  /// (n·(p − q))² with n the normal of the target's surface at q (PCA of its nearest target points), solved
+  /// linearised (Gauss-Newton) with robust weights, from the point-to-point answer and at the final limit; a
+  /// pair slides freely along the surface, so resampling does not bias it. Pairs whose target neighbourhood
+  /// is not a surface (a line of one ring, foliage) count point-to-point.
+  kPointToPlane,
+};
+
+/// "point-to-point" | "point-to-plane"; throws core::ConfigError naming `key`.
+IcpMetric parse_icp_metric(const std::string& text, const std::string& key = "icp_metric");
+std::string to_string(IcpMetric metric);
 
 struct IcpOptions {
   int max_iterations = 60;
@@ -18,11 +37,17 @@ struct IcpOptions {
   double shrink = 0.85;
   /// Stop once the limit is final and an update moves no source point by more than this (m).
   double tolerance = 1e-5;
+  IcpMetric metric = IcpMetric::kPointToPlane;
+  /// Point-to-plane: a target normal is fitted to this many nearest target points.
+  int normal_neighbours = 12;
+  /// Point-to-plane: scale σ (m) of the Geman-McClure weights σ⁴/(σ² + r²)² of the residuals r, so that
+  /// moving objects and mismatches stop pulling; 0 weighs every pair within the limit alike.
+  double robust_scale = 0.05;
 };
 
 /// Rigid motion T with T·source ≈ target, from the identity: nearest target point of each moved source
-/// point (kd-tree), pairs within the limit, Kabsch fit (fit_rigid_motion) of source onto the matched
-/// target points, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer
+/// point (kd-tree), pairs within the limit, a fit of source onto the matched target points under
+/// `options.metric`, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer
 /// than 3 pairs fall within the limit.
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& options = {});
 

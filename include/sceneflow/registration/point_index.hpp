@@ -28,6 +28,9 @@ class PointIndex {
   };
   Neighbour nearest(const float query[3]) const;
 
+  /// The indices of the (up to) k nearest indexed points of `query`, nearest first.
+  void nearest(const float query[3], int k, std::vector<std::int64_t>& out) const;
+
   /// Indices of every indexed point within `radius` (inclusive) of `query`, in no particular order.
   void within(const float query[3], float radius, std::vector<std::int64_t>& out) const;
 
