@@ -151,6 +151,14 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "--refine clusters: ICP's motion replaces the estimate's where its score is at most this fraction")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--cluster-icp-metric",
+         [&refine](const std::string& text) {
+           refine.clusters.icp.metric = registration::parse_icp_metric(text, "--cluster-icp-metric");
+         },
+         "--refine clusters: what each cluster's ICP minimises, point-to-point or point-to-plane")
+      ->check(CLI::IsMember({"point-to-point", "point-to-plane"}))
+      ->default_str(registration::to_string(refine.clusters.icp.metric));
 }
 
 }  // namespace sceneflow::cli

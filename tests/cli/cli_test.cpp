@@ -253,6 +253,19 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const CliRun bad = run("eval " + dir + "/data --baseline zero --refine magic");
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--refine"), std::string::npos) << bad.output;
+  // Either ICP metric, for the ego motion and for the clusters; the run records which.
+  const CliRun plane = run("eval " + dir + "/data --baseline zero --refine clusters --cluster-icp-metric "
+                           "point-to-plane --icp-metric point-to-point --json " + dir + "/plane.json");
+  ASSERT_EQ(plane.code, 0) << plane.output;
+  std::ifstream plane_in(dir + "/plane.json");
+  const nlohmann::json p = nlohmann::json::parse(plane_in);
+  EXPECT_EQ(p["icp_metric"], "point-to-point");
+  EXPECT_LT(p["methods"][0]["all"]["per_point"]["epe"].get<double>(), 0.05) << plane.output;
+  for (const char* flag : {"--icp-metric", "--cluster-icp-metric"}) {
+    const CliRun bad_metric = run("eval " + dir + "/data --baseline icp " + flag + " point-to-line");
+    EXPECT_EQ(bad_metric.code, 2) << bad_metric.output;
+    EXPECT_NE(bad_metric.output.find(flag), std::string::npos) << bad_metric.output;
+  }
   nn::FlowNet3D model(test::small_options());
   nn::save_model(model, dir + "/model.pt");
   const CliRun infer = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --num-points 128 --refine clusters");
