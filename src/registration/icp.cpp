@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "sceneflow/core/error.hpp"
@@ -138,7 +139,10 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
   RigidMotion motion = initial;
   if (source.rows() == 0 || tree.size() == 0) return motion;
   const core::Points& target = tree.points();
-  TargetNormals normals(tree, o.normal_neighbours);
+  // Only point-to-plane needs normals: the cluster refinement runs point-to-point ICP hundreds of times
+  // against one large target, and must not allocate target-sized arrays each time.
+  std::optional<TargetNormals> normals;
+  if (o.metric == IcpMetric::kPointToPlane) normals.emplace(tree, o.normal_neighbours);
   double limit = o.initial_distance;
   if (o.metric == IcpMetric::kPointToPlane) {
     // Point-to-plane has a narrow basin: a pair on a wall along the motion fits whatever the motion along it,
@@ -165,7 +169,7 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
     if (matched_source.size() < 3) break;
     const RigidMotion next =
         o.metric == IcpMetric::kPointToPlane
-            ? plane_step(moved, target, matched_source, matched_target, normals, motion, o.robust_scale)
+            ? plane_step(moved, target, matched_source, matched_target, *normals, motion, o.robust_scale)
             : fit_rigid_motion(core::select_rows(source, matched_source), core::select_rows(target, matched_target));
     // Largest displacement of a source point between the old and new estimate.
     const double change = (next.apply(source) - moved).rowwise().norm().maxCoeff();
