@@ -3,10 +3,12 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,12 +58,19 @@ std::string short_name(const std::string& path) {
   return p.has_parent_path() ? (p.parent_path().filename() / p.filename()).string() : p.filename().string();
 }
 
+// A prediction made once per pair and shared by every method that starts from it: a model under one ego
+// motion, the same network fine-tuned on the pair (tto), a baseline.
+struct Stage {
+  eval::Predictor predictor;
+};
+
+// A scored method: a stage's prediction, optionally refined by the clusters step. Its time per pair is the
+// stage's plus the refinement's, as if it had run alone.
 struct Method {
   std::string name;
   std::string kind;
-  eval::Predictor predictor;
-  nn::FlowNet3D model{nullptr};      // for the refinements that fine-tune the network
-  infer::InferenceOptions inference;  // and how it runs
+  std::size_t stage = 0;
+  std::optional<infer::RefineOptions> refine;
 };
 
 std::string epe_or_dash(const metrics::FlowErrorSums& s) { return s.count > 0 ? fmt::format("{:.4f}", s.epe()) : "-"; }
@@ -72,28 +81,28 @@ std::string three_way_or_dash(const eval::ThreeWaySums& s) {
 }
 
 // The Argoverse 2 challenge's three-way EPE of every method whose pairs carry foreground labels.
-// with each method's wall time per pair (reading the file and scoring included).
+// with each method's wall time per pair (its prediction and refinement; reading and scoring excluded).
 void print_three_way(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
                      const std::vector<double>& seconds_per_pair, const eval::ThreeWayOptions& o) {
   bool any = false;
   for (const auto& r : results) any = any || r.three_way_scenes > 0;
   if (!any) return;
-  fmt::print("three-way EPE (m): |x|, |y| <= {} m (close: {} m), dynamic at >= {} m/s of own motion; FD/FS/BS = "
-             "foreground dynamic / foreground static / background static, BD not scored\n",
-             o.range, o.close_range, o.dynamic_speed);
-  fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8}\n", "", "3-way", "FD",
-             "FS", "BS", "close", "close FD", "FD pts", "FS pts", "BS pts", "BD pts", "s/pair");
+  fmt::print(
+      "three-way EPE (m): |x|, |y| <= {} m (close: {} m), dynamic at >= {} m/s of own motion; FD/FS/BS = "
+      "foreground dynamic / foreground static / background static, BD not scored\n",
+      o.range, o.close_range, o.dynamic_speed);
+  fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8}\n", "", "3-way", "FD", "FS",
+             "BS", "close", "close FD", "FD pts", "FS pts", "BS pts", "BD pts", "s/pair");
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
     if (r.three_way_scenes == 0) continue;
     const eval::ThreeWaySums& f = r.three_way.full;
     const std::string name = methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
     fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8.3f}\n", name,
-               three_way_or_dash(f),
-               epe_or_dash(f.foreground_dynamic), epe_or_dash(f.foreground_static), epe_or_dash(f.background_static),
-               three_way_or_dash(r.three_way.close), epe_or_dash(r.three_way.close.foreground_dynamic),
-               f.foreground_dynamic.count, f.foreground_static.count, f.background_static.count,
-               f.background_dynamic.count, seconds_per_pair[i]);
+               three_way_or_dash(f), epe_or_dash(f.foreground_dynamic), epe_or_dash(f.foreground_static),
+               epe_or_dash(f.background_static), three_way_or_dash(r.three_way.close),
+               epe_or_dash(r.three_way.close.foreground_dynamic), f.foreground_dynamic.count, f.foreground_static.count,
+               f.background_static.count, f.background_dynamic.count, seconds_per_pair[i]);
   }
 }
 
@@ -152,7 +161,18 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   nn::configure_allocator();
 
+  std::vector<Stage> stages;
   std::vector<Method> methods;
+  struct ModelVariant {
+    std::size_t method;
+    nn::FlowNet3D model;
+    infer::InferenceOptions options;
+  };
+  std::vector<ModelVariant> variants;  // for the refinements that fine-tune the network
+  const auto add = [&](std::string name, std::string kind, eval::Predictor predictor) {
+    stages.push_back({std::move(predictor)});
+    methods.push_back({std::move(name), std::move(kind), stages.size() - 1, std::nullopt});
+  };
   for (const std::string& path : a.models) {
     nn::FlowNet3D model = nn::load_model(path);
     if (model->options().sa1().npoint() > a.num_points) {
@@ -163,32 +183,29 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     for (const std::string& ego : egos) {
       infer::InferenceOptions options = inference;
       options.ego.source = registration::parse_ego_motion(ego, "--ego-motion");
-      const std::string name = ego == "none" ? path : path + " [ego " + ego + "]";
-      methods.push_back({name, "model", eval::model_predictor(model, options), model, options});
+      add(ego == "none" ? path : path + " [ego " + ego + "]", "model", eval::model_predictor(model, options));
+      variants.push_back({methods.size() - 1, model, options});
     }
   }
   for (const std::string& b : a.baselines) {
     if (b == "zero") {
-      methods.push_back({"zero flow", "zero", eval::zero_flow_predictor(ground)});
+      add("zero flow", "zero", eval::zero_flow_predictor(ground));
     } else if (b == "icp") {
-      methods.push_back({"ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp)});
+      add("ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp));
     } else if (b == "mean-flow") {
       const std::string from = mean_flow_source(a);
       const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
-      methods.push_back({fmt::format("mean flow of {}", short_name(from)), "mean-flow",
-                         eval::constant_flow_predictor(ground, mean)});
+      add(fmt::format("mean flow of {}", short_name(from)), "mean-flow", eval::constant_flow_predictor(ground, mean));
     } else if (b == "nsfp") {
-      methods.push_back({"NSFP", "nsfp", eval::nsfp_predictor(ground, a.nsfp)});
+      add("NSFP", "nsfp", eval::nsfp_predictor(ground, a.nsfp));
     } else if (b == "oracle-translation") {
-      methods.push_back({"oracle translation (labels)", "oracle-translation",
-                         eval::oracle_translation_predictor(ground)});
+      add("oracle translation (labels)", "oracle-translation", eval::oracle_translation_predictor(ground));
     } else {
-      methods.push_back({"oracle rigid (labels)", "oracle-rigid",
-                         eval::oracle_rigid_predictor(ground, a.moving_threshold)});
+      add("oracle rigid (labels)", "oracle-rigid", eval::oracle_rigid_predictor(ground, a.moving_threshold));
     }
   }
-  // Every method under every refinement asked for; "none" keeps the method as it is.
-  // tto fine-tunes a network, so it refines the models only.
+  // Every method under every refinement asked for; "none" keeps the method as it is. tto fine-tunes a network,
+  // so it refines the models only; tto and tto+clusters share one fine-tuning per pair.
   for (const std::string& r : a.refinements) {
     if (infer::uses_test_time(infer::parse_refinement(r, "--refine")) && a.models.empty()) {
       throw CLI::ValidationError("--refine", r + " fine-tunes a network: give a --model");
@@ -196,23 +213,32 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   }
   if (!a.refinements.empty()) {
     std::vector<Method> refined;
-    for (const Method& m : methods) {
+    std::vector<std::optional<std::size_t>> tto_stage(methods.size());
+    for (std::size_t i = 0; i < methods.size(); ++i) {
+      const Method& m = methods[i];
       for (const std::string& r : a.refinements) {
         infer::RefineOptions refine;
         refine.method = infer::parse_refinement(r, "--refine");
         refine.tto = a.refine_settings.tto;
         refine.clusters = a.refine_settings.clusters;
         const std::string name = m.name + " [refine " + r + "]";
-        if (refine.method == infer::Refinement::kNone) {
-          refined.push_back(m);
-        } else if (!infer::uses_test_time(refine.method)) {
-          refined.push_back({name, m.kind, eval::refined_predictor(m.predictor, ground, refine), m.model, m.inference});
-        } else if (m.model) {
-          eval::Predictor p = [model = m.model, options = m.inference, refine](const core::FramePair& pair) mutable {
-            return infer::predict_refined(model, pair, options, refine);
-          };
-          refined.push_back({name, m.kind, std::move(p), m.model, m.inference});
+        const std::optional<infer::RefineOptions> clusters =
+            infer::uses_clusters(refine.method) ? std::optional<infer::RefineOptions>(refine) : std::nullopt;
+        if (!infer::uses_test_time(refine.method)) {
+          refined.push_back({refine.method == infer::Refinement::kNone ? m.name : name, m.kind, m.stage, clusters});
+          continue;
         }
+        const auto variant =
+            std::find_if(variants.begin(), variants.end(), [&](const ModelVariant& v) { return v.method == i; });
+        if (variant == variants.end()) continue;  // a baseline: nothing to fine-tune
+        if (!tto_stage[i]) {
+          stages.push_back(
+              {[model = variant->model, options = variant->options, tto = refine.tto](const core::FramePair& pair) {
+                return infer::predict_flow_test_time(model, pair, options, tto);
+              }});
+          tto_stage[i] = stages.size() - 1;
+        }
+        refined.push_back({name, m.kind, *tto_stage[i], clusters});
       }
     }
     methods = std::move(refined);
@@ -231,20 +257,56 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
   out["icp_metric"] = a.icp_metric;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
+
+  // Pair by pair: each file is read once, each stage predicts once, and every method is scored on it.
+  std::vector<std::vector<eval::SceneResult>> scenes(methods.size());
+  std::vector<double> seconds(methods.size(), 0.0);
+  io::ReadOptions read;
+  read.drop_non_finite = options.drop_non_finite;
+  ProgressDisplay progress(fmt::format("eval {} methods", methods.size()), global);
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    const core::FramePair pair = io::read_pair(files[f], read);
+    if (!pair.flow) throw core::FileError(files[f], "has no ground-truth flow to evaluate against");
+    const std::string scene = fs::path(files[f]).filename().string();
+    std::vector<std::optional<infer::FlowPrediction>> made(stages.size());
+    std::vector<double> made_seconds(stages.size(), 0.0);
+    for (std::size_t j = 0; j < methods.size(); ++j) {
+      const Method& m = methods[j];
+      try {
+        if (!made[m.stage]) {
+          const auto start = std::chrono::steady_clock::now();
+          made[m.stage] = stages[m.stage].predictor(pair);
+          made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
+        seconds[j] += made_seconds[m.stage];
+        if (!m.refine) {
+          scenes[j].push_back(eval::evaluate_pair(pair, *made[m.stage], options, scene));
+          continue;
+        }
+        infer::FlowPrediction p = *made[m.stage];
+        const auto start = std::chrono::steady_clock::now();
+        infer::refine_prediction(pair, p, ground, *m.refine);
+        seconds[j] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        scenes[j].push_back(eval::evaluate_pair(pair, p, options, scene));
+      } catch (const core::FileError&) {
+        throw;
+      } catch (const core::Error& e) {
+        throw core::FileError(files[f], e.what());
+      }
+    }
+    progress.callback()(static_cast<std::int64_t>(f + 1), static_cast<std::int64_t>(files.size()));
+  }
+  progress.finish();
   std::vector<eval::EvalResult> results;
   std::vector<double> seconds_per_pair;
-  for (const Method& m : methods) {
-    ProgressDisplay progress("eval " + short_name(m.name), global);
-    const auto start = std::chrono::steady_clock::now();
-    results.push_back(eval::evaluate(files, m.predictor, options, progress.callback()));
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-    seconds_per_pair.push_back(elapsed.count() / static_cast<double>(files.size()));
-    progress.finish();
-    nlohmann::json j = results.back().to_json(a.per_scene || !a.json.empty());
-    j["name"] = m.name;
-    j["kind"] = m.kind;
-    j["seconds_per_pair"] = seconds_per_pair.back();
-    out["methods"].push_back(j);
+  for (std::size_t j = 0; j < methods.size(); ++j) {
+    results.push_back(eval::summarise(std::move(scenes[j])));
+    seconds_per_pair.push_back(seconds[j] / static_cast<double>(files.size()));
+    nlohmann::json j_out = results.back().to_json(a.per_scene || !a.json.empty());
+    j_out["name"] = methods[j].name;
+    j_out["kind"] = methods[j].kind;
+    j_out["seconds_per_pair"] = seconds_per_pair.back();
+    out["methods"].push_back(j_out);
   }
 
   fmt::print("{}: {} pairs, protocol {} (N = {}), ground {}, moving threshold {} m\n", a.dataset, files.size(),
@@ -312,10 +374,11 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters")
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}));
   add_refinement_options(cmd, a->refine_settings);
-  cmd->add_option("--protocol", a->protocol,
-                  "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
-                  "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "
-                  "patches, for models trained with sampling: patch)")
+  cmd->add_option(
+         "--protocol", a->protocol,
+         "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
+         "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "
+         "patches, for models trained with sampling: patch)")
       ->check(CLI::IsMember({"chunks", "interpolate", "chunks-all", "patches"}))
       ->capture_default_str();
   cmd->add_option("--num-points", a->num_points, "Points per frame the network sees (match the training N)")
