@@ -20,12 +20,14 @@ target_include_directories(sceneflow_io_fuzz
   PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
 target_link_libraries(sceneflow_io_fuzz PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
 target_link_libraries(sceneflow_io_fuzz PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::FLATBUFFERS)
+# The model-file gate (no LibTorch in it) is fuzzed with the readers it sits on.
+target_sources(sceneflow_io_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/src/nn/torch_archive.cpp)
 # fuzzer-no-link: coverage instrumentation without a second main().
 target_compile_options(sceneflow_io_fuzz PRIVATE
   -fsanitize=fuzzer-no-link,${SCENEFLOW_FUZZ_SANITIZERS} ${SCENEFLOW_FUZZ_COMMON_FLAGS})
 
 # The *_log targets write each input into a small log folder and read it with SweepLog (log_fuzz_support.hpp).
-foreach(format npy npz ply pcd bin feather kitti_log nuscenes_log av2_log)
+foreach(format npy npz ply pcd bin feather kitti_log nuscenes_log av2_log torch_archive)
   add_executable(fuzz_${format} ${format}_fuzzer.cpp)
   sceneflow_target_defaults(fuzz_${format})
   target_compile_options(fuzz_${format} PRIVATE

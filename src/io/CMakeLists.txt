@@ -21,6 +21,7 @@ set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/sequence.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sweep_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/text_scanner.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/zip_reader.cpp
   CACHE INTERNAL "Sources of sceneflow_io")
 
 add_library(sceneflow_io ${SCENEFLOW_IO_SOURCES})

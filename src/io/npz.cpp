@@ -10,33 +10,16 @@
 #include "npy_header.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
+#include "zip_support.hpp"
 
 namespace sceneflow::io {
 
 namespace {
 
-struct ArchiveDiscarder {
-  void operator()(zip_t* archive) const { zip_discard(archive); }
-};
-struct MemberCloser {
-  void operator()(zip_file_t* file) const { zip_fclose(file); }
-};
-struct SourceFreer {
-  void operator()(zip_source_t* source) const { zip_source_free(source); }
-};
-using ArchivePtr = std::unique_ptr<zip_t, ArchiveDiscarder>;
-using MemberPtr = std::unique_ptr<zip_file_t, MemberCloser>;
-using SourcePtr = std::unique_ptr<zip_source_t, SourceFreer>;
-
-/// RAII for zip_error_t, which may own a message string.
-struct ZipError {
-  zip_error_t error;
-  ZipError() { zip_error_init(&error); }
-  ~ZipError() { zip_error_fini(&error); }
-  ZipError(const ZipError&) = delete;
-  ZipError& operator=(const ZipError&) = delete;
-  std::string text() { return zip_error_strerror(&error); }
-};
+using detail::ArchivePtr;
+using detail::MemberPtr;
+using detail::SourcePtr;
+using detail::ZipError;
 
 constexpr std::size_t kMaxDeflateRatio = 1032;  // deflate cannot expand more than this
 

@@ -16,6 +16,7 @@ add_library(sceneflow_nn
   set_upconv.cpp
   shared_mlp.cpp
   tf_weights.cpp
+  torch_archive.cpp
 )
 add_library(sceneflow::nn ALIAS sceneflow_nn)
 sceneflow_target_defaults(sceneflow_nn)

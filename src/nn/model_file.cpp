@@ -10,6 +10,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
+#include "sceneflow/nn/torch_archive.hpp"
 
 namespace sceneflow::nn {
 namespace {
@@ -26,6 +27,7 @@ struct OpenedModelFile {
 OpenedModelFile open_model_file(const std::string& path) {
   const std::vector<std::uint8_t> bytes = io::read_file_bytes(path);
   if (bytes.empty()) throw core::FileError(path, "empty file, not a model file");
+  check_torch_archive(bytes.data(), bytes.size(), path, "model file");
   OpenedModelFile opened;
   try {
     opened.archive.load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());

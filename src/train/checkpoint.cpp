@@ -9,6 +9,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
+#include "sceneflow/nn/torch_archive.hpp"
 
 namespace sceneflow::train {
 
@@ -42,6 +43,7 @@ nlohmann::json parse_json(const std::string& text, const char* what, const std::
 void open_checkpoint(const std::string& path, OpenedCheckpoint& opened) {
   const std::vector<std::uint8_t> bytes = io::read_file_bytes(path);
   if (bytes.empty()) throw core::FileError(path, "empty file, not a checkpoint");
+  nn::check_torch_archive(bytes.data(), bytes.size(), path, "checkpoint");
   try {
     opened.archive.load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   } catch (const c10::Error& e) {

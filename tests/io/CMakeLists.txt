@@ -16,6 +16,7 @@ sceneflow_add_test_suite(test_io
     scene_flow_npz_test.cpp
     sequence_test.cpp
     sweep_log_test.cpp
+    zip_reader_test.cpp
   LIBS sceneflow::io ZLIB::ZLIB)
 # feather_test.cpp: Arrow JS fixtures in data/, and compressed files it builds itself.
 target_link_libraries(test_io PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::FLATBUFFERS)

@@ -6,7 +6,8 @@ sceneflow_add_test_suite(test_nn
     model_file_test.cpp
     tf_weights_test.cpp
     overfit_test.cpp
-  LIBS sceneflow::nn)
+    ../io/io_test_support.cpp
+  LIBS sceneflow::nn ZLIB::ZLIB)
 
 # Label the overfit test "slow" once ctest has discovered it (the discovery script runs first).
 set(_nn_labels "${CMAKE_CURRENT_BINARY_DIR}/test_nn_labels.cmake")

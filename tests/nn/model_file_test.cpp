@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
+#include <torch/csrc/jit/api/module.h>
 #include <torch/serialize/archive.h>
 
 #include <cstdio>
@@ -11,7 +12,9 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
+#include "io/io_test_support.hpp"
 #include "sceneflow/io/npz.hpp"
+#include "sceneflow/io/zip_reader.hpp"
 #include "small_model.hpp"
 #include "support/synthetic_clouds.hpp"
 
@@ -126,6 +129,89 @@ TEST_F(ModelFile, WeightsThatDoNotMatchTheOptionsAreRejected) {
   archive.save_to(path("mismatch.pt"));
   EXPECT_NE(load_error(path("mismatch.pt")).find("tensor 'fc1.conv0_weight' has shape [16, 32]"),
             std::string::npos);
+}
+
+// Every member of an archive, to be written again by the test's own zip encoder (io_test_support).
+std::vector<io::testing::ZipMember> members_of(const std::vector<std::uint8_t>& bytes) {
+  const io::ZipReader reader(bytes.data(), bytes.size(), "archive");
+  std::vector<io::testing::ZipMember> members;
+  for (std::size_t i = 0; i < reader.entries().size(); ++i) {
+    members.push_back({reader.entries()[i].name, reader.read(i, 64u << 20), !reader.entries()[i].stored, false});
+  }
+  return members;
+}
+
+TEST_F(ModelFile, AnArchiveRewrittenByAnotherZipWriterStillLoads) {
+  // The positive control for the archive checks below: a stored archive of the same members passes them.
+  nn::FlowNet3D model(test::small_options().init_seed(4));
+  model->eval();
+  nn::save_model(model, path("m.pt"));
+  io::testing::write_bytes(path("repacked.pt"), io::testing::zip_bytes(members_of(io::read_file_bytes(path("m.pt")))));
+  nn::FlowNet3D loaded = nn::load_model(path("repacked.pt"));
+  EXPECT_TRUE(at::equal(run(model), run(loaded)));
+}
+
+TEST_F(ModelFile, CompressedMembersAreRefusedSoNoMemberInflatesBeyondTheFile) {
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, path("m.pt"));
+  auto members = members_of(io::read_file_bytes(path("m.pt")));
+  // A zip bomb's shape: a member of 64 MiB of zeros that deflates to a few dozen kB.
+  members.push_back({members.front().name.substr(0, members.front().name.find('/')) + "/data/9999",
+                     std::vector<std::uint8_t>(64u << 20, 0), true, false});
+  io::testing::write_bytes(path("bomb.pt"), io::testing::zip_bytes(members));
+  EXPECT_LT(io::read_file_bytes(path("bomb.pt")).size(), 2u << 20);
+  EXPECT_NE(load_error(path("bomb.pt")).find("is compressed or encrypted"), std::string::npos);
+}
+
+TEST_F(ModelFile, MembersThatLibTorchArchivesNeverHoldAreRefused) {
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, path("m.pt"));
+  auto members = members_of(io::read_file_bytes(path("m.pt")));
+  const std::string top = members.front().name.substr(0, members.front().name.find('/'));
+  members.push_back({top + "/extra/payload.so", io::testing::to_bytes("\x7f" "ELF"), false, false});
+  io::testing::write_bytes(path("extra.pt"), io::testing::zip_bytes(members));
+  EXPECT_NE(load_error(path("extra.pt")).find("unexpected member '" + top + "/extra/payload.so'"), std::string::npos);
+  members.pop_back();
+  members.push_back({"elsewhere/data.pkl", io::testing::to_bytes("x"), false, false});
+  io::testing::write_bytes(path("two-tops.pt"), io::testing::zip_bytes(members));
+  EXPECT_NE(load_error(path("two-tops.pt")).find("unexpected member 'elsewhere/data.pkl'"), std::string::npos);
+}
+
+TEST_F(ModelFile, TorchScriptWithCodeIsRefusedBeforeLibTorchCompilesIt) {
+  // A TorchScript module that carries the model file's own attributes: only its method gives it away.
+  const auto scripted = [](bool with_method) {
+    torch::jit::Module m("Foreign");
+    m.register_attribute("format", c10::StringType::get(), std::string(nn::kModelFormat));
+    m.register_attribute("version", c10::IntType::get(), std::int64_t{1});
+    m.register_attribute("options", c10::StringType::get(), std::string("{}"));
+    if (with_method) m.define("def forward(self, x):\n    return x * 2\n");
+    return m;
+  };
+  scripted(true).save(path("foreign.pt"));
+  EXPECT_NE(load_error(path("foreign.pt")).find("defines TorchScript code"), std::string::npos);
+  scripted(false).save(path("declared.pt"));
+  EXPECT_EQ(load_error(path("declared.pt")).find("defines TorchScript code"), std::string::npos);
+}
+
+TEST_F(ModelFile, ASizeTheFileCannotHoldIsRefused) {
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, path("m.pt"));
+  std::vector<std::uint8_t> bytes = io::testing::zip_bytes(members_of(io::read_file_bytes(path("m.pt"))));
+  // Claim 2 GiB for the first member in the central directory (sizes at offsets 20 and 24 of its record).
+  std::size_t at = 0;
+  while (at + 4 <= bytes.size() && !(bytes[at] == 'P' && bytes[at + 1] == 'K' && bytes[at + 2] == 1 && bytes[at + 3] == 2)) {
+    ++at;
+  }
+  ASSERT_LT(at + 46, bytes.size());
+  for (const std::size_t field : {std::size_t{20}, std::size_t{24}}) {
+    for (std::size_t k = 0; k < 4; ++k) bytes[at + field + k] = k == 3 ? 0x80 : 0x00;
+  }
+  io::testing::write_bytes(path("claim.pt"), bytes);
+  const std::string error = load_error(path("claim.pt"));
+  EXPECT_NE(error, "no error");
+  EXPECT_TRUE(error.find("not a readable model file") != std::string::npos ||
+              error.find("claims 2147483648 bytes") != std::string::npos)
+      << error;
 }
 
 }  // namespace
