@@ -98,6 +98,8 @@ import json, os, sys
 ref, out = sys.argv[1], sys.argv[2]
 TIMING = ("eta", "resumed", "seconds", "wall", "samples_per_s", "s_per_step", "threads", "path")
 def strip(x):
+    if isinstance(x, str):  # paths into the run folder name the folder: compare them relative to it
+        return x.replace(ref, "<run>").replace(out, "<run>")
     if isinstance(x, dict):
         return {k: strip(v) for k, v in x.items()
                 if not (k.endswith("_s") or k in TIMING or k == "provenance" or k.startswith("seconds"))}

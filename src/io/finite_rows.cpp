@@ -57,7 +57,7 @@ void throw_non_finite(const std::string& path, const std::string& what, const co
   const float* r = points.data() + 3 * row;
   throw core::FileError(path, what + " has a non-finite value at row " + std::to_string(row) + " (" +
                                   value_text(r[0]) + ", " + value_text(r[1]) + ", " + value_text(r[2]) +
-                                  "); set drop_non_finite to drop such points");
+                                  "); --drop-non-finite (data.drop_non_finite in a config) drops such points");
 }
 
 core::PointCloud finish_cloud(core::PointCloud cloud, const std::string& path, const std::string& what,

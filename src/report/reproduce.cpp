@@ -224,9 +224,9 @@ class Pipeline {
       config["seed"] = seed;
       train::TrainRunOptions run;
       run.out_dir = dir.string();
-      run.init_model = init;
       run.device = o_.device;
       run.resume = fs::exists(dir / "checkpoint.pt");
+      run.init_model = run.resume ? std::string() : init;  // a resumed run continues from its checkpoint
       if (o_.on_record) run.on_record = [this, name](const json& r) { o_.on_record(name, r); };
       const train::TrainSummary s = train::run_training(run.resume ? json() : config, run);
       if (!s.finished) throw core::Error("training run " + name + " stopped at step " + std::to_string(s.last_step));

@@ -312,6 +312,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
              {"best_metric", to_string(best_metric)},
              {"threads", at::get_num_threads()}});
   if (state.step >= last) {
+    // A kill between the last checkpoint and its model-last.pt leaves that file stale or missing: write it again
+    // from the checkpoint's weights, so that a run resumed at its end always has the model of its checkpoint.
+    nn::save_model(model, (dir / kLastModelFile).string());
     summary.finished = state.step >= total;
     return summary;
   }

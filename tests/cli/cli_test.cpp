@@ -15,6 +15,7 @@
 
 #include "nn/small_model.hpp"
 #include "sceneflow/io/arrays.hpp"
+#include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
 #include "sceneflow/nn/model_file.hpp"
@@ -167,6 +168,36 @@ TEST(Cli, ReproduceRejectsABadProfileBeforeAnyWork) {
           "/missing.pt --out " + dir + "/out2");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("missing.pt"), std::string::npos) << r.output;
+}
+
+TEST(Cli, ReproduceContinuesAStageKilledAfterItsLastCheckpoint) {
+  // A kill after a stage's checkpoint but before its model-last.pt and its entry in state.json: the rerun resumes
+  // the stage from the checkpoint (without the stage's --init, which a resumed run refuses) and writes the model
+  // the uninterrupted run wrote.
+  const std::string dir = temp_dir("reproduce_resume");
+  nn::FlowNet3D model(test::small_options());
+  nn::save_model(model, dir + "/pre.pt");
+  {
+    std::ofstream(dir + "/p.json") << R"({"name": "tiny", "tables": ["table1"], "seeds": [1], "data_seed": 3,
+      "data": {"kitti-like": {"train": 3, "test": 2}, "nuscenes-like": {"train": 2, "val": 1, "sweeps": 2, "test": 0},
+               "flying": {"train": 4, "val": 2}},
+      "num_points": 128, "batch_size": 2, "protocol": "interpolate", "nuscenes_crop_fov_deg": 90,
+      "steps": {"nuscenes": 2, "kitti": 2}, "val_every": 0, "render_scenes": 0})";
+  }
+  const std::string command = "reproduce --profile " + dir + "/p.json --pretrained " + dir + "/pre.pt --out " + dir +
+                              "/out";
+  CliRun r = run(command);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string stage = dir + "/out/runs/kitti-sup-s1";
+  ASSERT_TRUE(std::filesystem::exists(stage + "/checkpoint.pt"));
+  const std::vector<std::uint8_t> before = io::read_file_bytes(stage + "/model-last.pt");
+  std::filesystem::remove(stage + "/model-last.pt");
+  nlohmann::json state = nlohmann::json::parse(std::ifstream(dir + "/out/state.json"));
+  ASSERT_EQ(state["stages"].erase("train/kitti-sup-s1"), 1u) << state.dump();
+  std::ofstream(dir + "/out/state.json") << state.dump();
+  r = run(command);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(io::read_file_bytes(stage + "/model-last.pt"), before);
 }
 
 TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
