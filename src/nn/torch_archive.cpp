@@ -27,7 +27,8 @@ enum class Member { kPickle, kRecord, kStorage, kCode, kDebugInfo };
 bool classify(std::string_view name, Member& kind) {
   if (name == "data.pkl" || name == "constants.pkl") {
     kind = Member::kPickle;
-  } else if (name == "version" || name == "byteorder" || name == ".data/version" || name == ".data/serialization_id") {
+  } else if (name == "version" || name == "byteorder" || name == ".data/version" || name == ".data/serialization_id" ||
+             name == ".format_version" || name == ".storage_alignment") {  // records of newer LibTorch writers
     kind = Member::kRecord;
   } else if ((name.rfind("data/", 0) == 0 && all_digits(name.substr(5))) ||
              (name.rfind("constants/", 0) == 0 && all_digits(name.substr(10)))) {
