@@ -21,7 +21,7 @@ using detail::MemberPtr;
 using detail::SourcePtr;
 using detail::ZipError;
 
-constexpr std::size_t kMaxDeflateRatio = 1032;  // deflate cannot expand more than this
+using detail::kMaxDeflateRatio;
 
 /// Reads exactly n bytes of a member; false when it ends early.
 bool read_exact(zip_file_t* file, std::uint8_t* out, std::size_t n, const std::string& path,

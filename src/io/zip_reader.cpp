@@ -46,8 +46,7 @@ std::vector<std::uint8_t> ZipReader::read(std::size_t index, std::size_t max_siz
   if (index >= entries_.size()) throw core::FileError(name_, "no zip entry " + std::to_string(index));
   const ZipEntry& e = entries_[index];
   if (e.encrypted) throw core::FileError(name_, "member '" + e.name + "' is encrypted");
-  constexpr std::uint64_t kMaxDeflateRatio = 1032;  // deflate cannot expand more than this
-  const std::uint64_t most = e.stored ? e.compressed_size : e.compressed_size * kMaxDeflateRatio + 1024;
+  const std::uint64_t most = e.stored ? e.compressed_size : e.compressed_size * detail::kMaxDeflateRatio + 1024;
   if (e.size > most || e.size > max_size) {
     throw core::FileError(name_, "member '" + e.name + "' claims " + std::to_string(e.size) + " bytes (at most " +
                                      std::to_string(max_size) + " expected)");

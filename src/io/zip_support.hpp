@@ -3,10 +3,14 @@
 
 #include <zip.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
 namespace sceneflow::io::detail {
+
+/// Deflate cannot expand data more than this: a member claiming more than its compressed bytes times this is corrupt.
+constexpr std::uint64_t kMaxDeflateRatio = 1032;
 
 struct ArchiveDiscarder {
   void operator()(zip_t* archive) const { zip_discard(archive); }
