@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/eval/evaluate.hpp"
+#include "sceneflow/eval/journal.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/nn/allocator.hpp"
@@ -46,6 +47,7 @@ struct EvalArgs {
   float height_threshold = -1.4f;
   float moving_threshold = 0.05f;
   std::string json;
+  std::string journal;
   bool per_scene = false;
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
@@ -139,6 +141,47 @@ std::string mean_flow_source(const EvalArgs& a) {
     return sibling.string();
   }
   throw CLI::ValidationError("--baseline", "mean-flow needs the training split: give --mean-flow-from DIR");
+}
+
+// FNV-1a of a model file: a journal is continued only with the very models it was started with.
+std::string file_fingerprint(const std::string& path) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const std::uint8_t b : io::read_file_bytes(path)) h = (h ^ b) * 1099511628211ull;
+  return fmt::format("{:016x}", h);
+}
+
+// What a journal must agree on to be continued: the pairs, the methods and every option that changes a score.
+nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>& files,
+                              const std::vector<Method>& methods, const data::GroundRemovalOptions& ground,
+                              const GlobalOptions& global) {
+  nlohmann::json names = nlohmann::json::array();
+  for (const Method& m : methods) names.push_back(m.name);
+  nlohmann::json models = nlohmann::json::array();
+  for (const std::string& m : a.models) models.push_back({m, file_fingerprint(m)});
+  const auto& c = a.refine_settings.clusters;
+  const auto& t = a.refine_settings.tto;
+  return {{"files", files},
+          {"methods", names},
+          {"models", models},
+          {"options",
+           {{"protocol", a.protocol},
+            {"num_points", a.num_points},
+            {"sampling", a.sampling},
+            {"batch_size", a.batch_size},
+            {"seed", a.seed},
+            {"ground", data::to_string(ground.method)},
+            {"height_threshold", a.height_threshold},
+            {"moving_threshold", a.moving_threshold},
+            {"max_range", a.max_range},
+            {"fov", a.fov},
+            {"icp_metric", a.icp_metric},
+            {"drop_non_finite", a.drop_non_finite},
+            {"threads", global.threads},
+            {"nsfp_iterations", a.nsfp.max_iterations},
+            {"tto", {t.steps, t.lr, t.batch_size}},
+            {"clusters",
+             {c.search_radius, c.cluster_radius, c.min_cluster_points, c.icp_ratio,
+              registration::to_string(c.icp.metric)}}}}};
 }
 
 void run_eval(const EvalArgs& a, const GlobalOptions& global) {
@@ -258,41 +301,56 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   out["icp_metric"] = a.icp_metric;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
 
-  // Pair by pair: each file is read once, each stage predicts once, and every method is scored on it.
+  // Pair by pair: each file is read once, each stage predicts once, and every method is scored on it. With a
+  // journal, the pairs it already holds are taken from it and each new pair is added to it once scored.
+  std::optional<eval::EvalJournal> journal;
+  if (!a.journal.empty()) journal.emplace(a.journal, journal_header(a, files, methods, ground, global));
   std::vector<std::vector<eval::SceneResult>> scenes(methods.size());
   std::vector<double> seconds(methods.size(), 0.0);
   io::ReadOptions read;
   read.drop_non_finite = options.drop_non_finite;
   ProgressDisplay progress(fmt::format("eval {} methods", methods.size()), global);
   for (std::size_t f = 0; f < files.size(); ++f) {
-    const core::FramePair pair = io::read_pair(files[f], read);
-    if (!pair.flow) throw core::FileError(files[f], "has no ground-truth flow to evaluate against");
-    const std::string scene = fs::path(files[f]).filename().string();
-    std::vector<std::optional<infer::FlowPrediction>> made(stages.size());
-    std::vector<double> made_seconds(stages.size(), 0.0);
-    for (std::size_t j = 0; j < methods.size(); ++j) {
-      const Method& m = methods[j];
-      try {
-        if (!made[m.stage]) {
-          const auto start = std::chrono::steady_clock::now();
-          made[m.stage] = stages[m.stage].predictor(pair);
-          made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    eval::JournalRecord record;
+    if (journal && f < journal->records().size()) {
+      record = journal->records()[f];
+    } else {
+      record.file = files[f];
+      const core::FramePair pair = io::read_pair(files[f], read);
+      if (!pair.flow) throw core::FileError(files[f], "has no ground-truth flow to evaluate against");
+      const std::string scene = fs::path(files[f]).filename().string();
+      std::vector<std::optional<infer::FlowPrediction>> made(stages.size());
+      std::vector<double> made_seconds(stages.size(), 0.0);
+      for (std::size_t j = 0; j < methods.size(); ++j) {
+        const Method& m = methods[j];
+        try {
+          if (!made[m.stage]) {
+            const auto start = std::chrono::steady_clock::now();
+            made[m.stage] = stages[m.stage].predictor(pair);
+            made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          }
+          double spent = made_seconds[m.stage];
+          if (!m.refine) {
+            record.scenes.push_back(eval::evaluate_pair(pair, *made[m.stage], options, scene));
+          } else {
+            infer::FlowPrediction p = *made[m.stage];
+            const auto start = std::chrono::steady_clock::now();
+            infer::refine_prediction(pair, p, ground, *m.refine);
+            spent += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            record.scenes.push_back(eval::evaluate_pair(pair, p, options, scene));
+          }
+          record.seconds.push_back(spent);
+        } catch (const core::FileError&) {
+          throw;
+        } catch (const core::Error& e) {
+          throw core::FileError(files[f], e.what());
         }
-        seconds[j] += made_seconds[m.stage];
-        if (!m.refine) {
-          scenes[j].push_back(eval::evaluate_pair(pair, *made[m.stage], options, scene));
-          continue;
-        }
-        infer::FlowPrediction p = *made[m.stage];
-        const auto start = std::chrono::steady_clock::now();
-        infer::refine_prediction(pair, p, ground, *m.refine);
-        seconds[j] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        scenes[j].push_back(eval::evaluate_pair(pair, p, options, scene));
-      } catch (const core::FileError&) {
-        throw;
-      } catch (const core::Error& e) {
-        throw core::FileError(files[f], e.what());
       }
+      if (journal) journal->append(record);
+    }
+    for (std::size_t j = 0; j < methods.size(); ++j) {
+      scenes[j].push_back(std::move(record.scenes[j]));
+      seconds[j] += record.seconds[j];
     }
     progress.callback()(static_cast<std::int64_t>(f + 1), static_cast<std::int64_t>(files.size()));
   }
@@ -402,6 +460,9 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
+  cmd->add_option("--journal", a->journal,
+                  "Write each pair's scores to this file as soon as they are made; the same command run again "
+                  "continues an interrupted run, scoring only the pairs the file lacks");
   cmd->add_flag("--per-scene", a->per_scene, "Also print one line per scene");
   cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "Seed of random sampling (--sampling random)")->capture_default_str();

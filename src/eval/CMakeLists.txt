@@ -3,6 +3,7 @@ add_library(sceneflow_eval
   moving_points.cpp
   evaluate.cpp
   three_way.cpp
+  journal.cpp
 )
 add_library(sceneflow::eval ALIAS sceneflow_eval)
 sceneflow_target_defaults(sceneflow_eval)

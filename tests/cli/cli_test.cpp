@@ -254,6 +254,64 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
   EXPECT_NE(no_poses.output.find("poses"), std::string::npos) << no_poses.output;
 }
 
+TEST(Cli, EvalContinuesFromItsJournalWithTheScoresOfAnUninterruptedRun) {
+  const std::string dir = temp_dir("eval_journal");
+  std::filesystem::create_directories(dir + "/data");
+  for (int i = 0; i < 3; ++i) {
+    core::FramePair pair = labeled_pair(1500, 20 + i);
+    pair.labels["class"].assign(1500, i == 1 ? 1 : 7);  // a building in the middle pair, cars around it
+    io::write_kitti_sceneflow(dir + "/data/00000" + std::to_string(i) + ".npz", pair);
+  }
+  const std::string args = "eval " + dir + "/data --baseline zero --baseline icp --refine none --refine clusters ";
+  const CliRun whole = run(args + "--journal " + dir + "/whole.jsonl --json " + dir + "/whole.json");
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  // Killed while writing the second pair's record: the header, the first record and half a line.
+  std::ifstream in(dir + "/whole.jsonl");
+  std::string header, first, second;
+  std::getline(in, header);
+  std::getline(in, first);
+  std::getline(in, second);
+  {
+    std::ofstream cut(dir + "/cut.jsonl", std::ios::binary);
+    // The first record's times are marked, to see that the resumed run took the record instead of redoing it.
+    nlohmann::json kept = nlohmann::json::parse(first);
+    for (auto& score : kept["scores"]) score["seconds"] = 999.0;
+    cut << header << "\n" << kept.dump() << "\n" << second.substr(0, second.size() / 2);
+  }
+  const CliRun resumed = run(args + "--journal " + dir + "/cut.jsonl --json " + dir + "/resumed.json");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const auto methods = [](const std::string& path) {
+    std::ifstream file(path);
+    nlohmann::json j = nlohmann::json::parse(file)["methods"];
+    for (auto& m : j) m.erase("seconds_per_pair");
+    return j;
+  };
+  const nlohmann::json expected = methods(dir + "/whole.json");
+  ASSERT_EQ(expected.size(), 4u);
+  EXPECT_EQ(methods(dir + "/resumed.json"), expected);
+  std::ifstream resumed_file(dir + "/resumed.json");
+  EXPECT_GT(nlohmann::json::parse(resumed_file)["methods"][0]["seconds_per_pair"].get<double>(), 999.0 / 3);
+  std::ifstream again(dir + "/cut.jsonl");
+  std::string line, second_again;
+  int lines = 0;
+  while (std::getline(again, line)) {
+    if (++lines == 3) second_again = line;
+  }
+  EXPECT_EQ(lines, 4);
+  EXPECT_EQ(nlohmann::json::parse(second_again)["file"], dir + "/data/000001.npz");  // scored again, in order
+
+  // The same journal under other methods is refused with its name, and left as it was.
+  const std::string before = [&] {
+    std::ifstream f(dir + "/cut.jsonl", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }();
+  const CliRun other = run("eval " + dir + "/data --baseline zero --journal " + dir + "/cut.jsonl");
+  EXPECT_EQ(other.code, 1) << other.output;
+  EXPECT_NE(other.output.find("cut.jsonl"), std::string::npos) << other.output;
+  std::ifstream f(dir + "/cut.jsonl", std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()), before);
+}
+
 TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const std::string dir = temp_dir("eval_refine");
   std::filesystem::create_directories(dir + "/data");

@@ -3,4 +3,5 @@ sceneflow_add_test_suite(test_eval
     moving_points_test.cpp
     evaluate_test.cpp
     three_way_test.cpp
+    journal_test.cpp
   LIBS sceneflow::eval sceneflow::io sceneflow::nn torch)

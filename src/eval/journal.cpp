@@ -1,0 +1,177 @@
+#include "sceneflow/eval/journal.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <utility>
+
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/io/atomic_file.hpp"
+
+namespace sceneflow::eval {
+namespace {
+
+nlohmann::json sums_json(const metrics::FlowErrorSums& s) {
+  return nlohmann::json::array({s.count, s.epe_sum, s.acc_strict, s.acc_relaxed, s.outliers});
+}
+
+metrics::FlowErrorSums sums_from(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 5) throw core::Error("a sum is not [count, epe_sum, acc05, acc10, outliers]");
+  metrics::FlowErrorSums s;
+  s.count = j[0].get<std::int64_t>();
+  s.epe_sum = j[1].get<double>();
+  s.acc_strict = j[2].get<std::int64_t>();
+  s.acc_relaxed = j[3].get<std::int64_t>();
+  s.outliers = j[4].get<std::int64_t>();
+  if (s.count < 0 || s.acc_strict < 0 || s.acc_relaxed < 0 || s.outliers < 0 || s.acc_strict > s.count ||
+      s.acc_relaxed > s.count || s.outliers > s.count || !(s.epe_sum >= 0)) {
+    throw core::Error("a sum holds impossible counts");
+  }
+  return s;
+}
+
+nlohmann::json three_way_json(const ThreeWaySums& s) {
+  return nlohmann::json::array({sums_json(s.foreground_dynamic), sums_json(s.foreground_static),
+                                sums_json(s.background_static), sums_json(s.background_dynamic)});
+}
+
+ThreeWaySums three_way_from(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 4) throw core::Error("a three-way sum does not have its four categories");
+  ThreeWaySums s;
+  s.foreground_dynamic = sums_from(j[0]);
+  s.foreground_static = sums_from(j[1]);
+  s.background_static = sums_from(j[2]);
+  s.background_dynamic = sums_from(j[3]);
+  return s;
+}
+
+MotionSource motion_from(const std::string& name) {
+  for (MotionSource m : {MotionSource::kNone, MotionSource::kLabels, MotionSource::kEgoResidual}) {
+    if (to_string(m) == name) return m;
+  }
+  throw core::Error("unknown motion source '" + name + "'");
+}
+
+JournalRecord record_from(const nlohmann::json& j, std::size_t methods) {
+  JournalRecord r;
+  r.file = j.at("file").get<std::string>();
+  const nlohmann::json& scores = j.at("scores");
+  if (!scores.is_array() || scores.size() != methods) throw core::Error("it does not score every method");
+  for (const nlohmann::json& s : scores) {
+    r.scenes.push_back(scene_from_json(s.at("scene")));
+    r.seconds.push_back(s.at("seconds").get<double>());
+  }
+  return r;
+}
+
+[[noreturn]] void write_failed(const std::string& path) {
+  throw core::FileError(path, std::string("write failed: ") + std::strerror(errno));
+}
+
+}  // namespace
+
+nlohmann::json scene_to_json(const SceneResult& scene) {
+  nlohmann::json j = {{"name", scene.name},
+                      {"motion", to_string(scene.motion)},
+                      {"all", sums_json(scene.all)},
+                      {"moving", sums_json(scene.moving)},
+                      {"static", sums_json(scene.statics)}};
+  if (scene.three_way) j["three_way"] = {three_way_json(scene.three_way->full), three_way_json(scene.three_way->close)};
+  return j;
+}
+
+SceneResult scene_from_json(const nlohmann::json& j) {
+  try {
+    SceneResult s;
+    s.name = j.at("name").get<std::string>();
+    s.motion = motion_from(j.at("motion").get<std::string>());
+    s.all = sums_from(j.at("all"));
+    s.moving = sums_from(j.at("moving"));
+    s.statics = sums_from(j.at("static"));
+    if (j.contains("three_way")) {
+      const nlohmann::json& t = j["three_way"];
+      if (!t.is_array() || t.size() != 2) throw core::Error("a three-way result does not have its two ranges");
+      s.three_way = ThreeWayResult{three_way_from(t[0]), three_way_from(t[1])};
+    }
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw core::Error(std::string("malformed scene record: ") + e.what());
+  }
+}
+
+EvalJournal::EvalJournal(std::string path, nlohmann::json header) : path_(std::move(path)) {
+  header["sceneflow_eval_journal"] = 1;
+  std::error_code ec;
+  if (!std::filesystem::exists(path_, ec)) {
+    const std::string text = header.dump() + "\n";
+    io::write_file_atomically(path_, std::vector<std::uint8_t>(text.begin(), text.end()));
+    return;
+  }
+  const std::vector<std::uint8_t> bytes = io::read_file_bytes(path_);
+  const std::string text(bytes.begin(), bytes.end());
+  std::size_t start = 0, line = 0, kept = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    ++line;
+    if (end == std::string::npos) break;  // torn by a kill mid-write: dropped below
+    const std::string_view content(text.data() + start, end - start);
+    nlohmann::json j = nlohmann::json::parse(content, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) {
+      throw core::FileError(path_, "line " + std::to_string(line) + " is not JSON: not a journal of eval, or damaged");
+    }
+    if (line == 1) {
+      if (j != header) {
+        throw core::FileError(path_,
+                              "was written by an eval run with other pairs, methods or options; give a new "
+                              "--journal file (or delete this one) to start afresh");
+      }
+    } else {
+      try {
+        records_.push_back(record_from(j, header.at("methods").size()));
+      } catch (const std::exception& e) {
+        throw core::FileError(path_, "line " + std::to_string(line) + " is not a pair record: " + e.what());
+      }
+    }
+    start = end + 1;
+    kept = start;
+  }
+  if (kept == 0) throw core::FileError(path_, "has no header line: not a journal of eval, or damaged");
+  if (kept < text.size()) {  // rewrite without the torn tail so that appends start on a fresh line
+    io::write_file_atomically(path_, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + kept));
+  }
+}
+
+void EvalJournal::append(JournalRecord record) {
+  nlohmann::json scores = nlohmann::json::array();
+  for (std::size_t i = 0; i < record.scenes.size(); ++i) {
+    scores.push_back({{"scene", scene_to_json(record.scenes[i])}, {"seconds", record.seconds.at(i)}});
+  }
+  const std::string line = nlohmann::json({{"file", record.file}, {"scores", scores}}).dump() + "\n";
+  const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) throw core::FileError(path_, std::string("cannot open for appending: ") + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int saved = errno;
+      ::close(fd);
+      errno = saved;
+      write_failed(path_);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int saved = errno;
+    ::close(fd);
+    errno = saved;
+    write_failed(path_);
+  }
+  if (::close(fd) != 0) write_failed(path_);
+  records_.push_back(std::move(record));
+}
+
+}  // namespace sceneflow::eval

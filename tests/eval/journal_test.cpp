@@ -1,0 +1,178 @@
+#include "sceneflow/eval/journal.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "sceneflow/core/error.hpp"
+
+namespace sceneflow::eval {
+namespace {
+
+metrics::FlowErrorSums sums(std::int64_t count, double epe_sum, std::int64_t hits) {
+  metrics::FlowErrorSums s;
+  s.count = count;
+  s.epe_sum = epe_sum;
+  s.acc_strict = hits;
+  s.acc_relaxed = hits + 1;
+  s.outliers = count - hits - 1;
+  return s;
+}
+
+// Sums with digits a decimal printout to 6 places would lose.
+SceneResult scene(const std::string& name, double epe_sum, bool with_three_way) {
+  SceneResult s;
+  s.name = name;
+  s.motion = MotionSource::kEgoResidual;
+  s.all = sums(1000, epe_sum, 600);
+  s.moving = sums(100, epe_sum / 3.0, 20);
+  s.statics = sums(900, epe_sum * 2.0 / 3.0, 580);
+  if (with_three_way) {
+    ThreeWayResult t;
+    t.full.foreground_dynamic = sums(40, 0.1 / 7.0, 10);
+    t.full.background_static = sums(700, 1.0 / 3.0, 500);
+    t.close.foreground_static = sums(30, 2.0 / 9.0, 5);
+    s.three_way = t;
+  }
+  return s;
+}
+
+bool same(const metrics::FlowErrorSums& a, const metrics::FlowErrorSums& b) {
+  return a.count == b.count && a.epe_sum == b.epe_sum && a.acc_strict == b.acc_strict &&
+         a.acc_relaxed == b.acc_relaxed && a.outliers == b.outliers;
+}
+
+bool same(const ThreeWaySums& a, const ThreeWaySums& b) {
+  return same(a.foreground_dynamic, b.foreground_dynamic) && same(a.foreground_static, b.foreground_static) &&
+         same(a.background_static, b.background_static) && same(a.background_dynamic, b.background_dynamic);
+}
+
+bool same(const SceneResult& a, const SceneResult& b) {
+  if (a.name != b.name || a.motion != b.motion || !same(a.all, b.all) || !same(a.moving, b.moving) ||
+      !same(a.statics, b.statics) || a.three_way.has_value() != b.three_way.has_value()) {
+    return false;
+  }
+  return !a.three_way || (same(a.three_way->full, b.three_way->full) && same(a.three_way->close, b.three_way->close));
+}
+
+JournalRecord record(const std::string& file, double epe_sum) {
+  return {file, {scene(file, epe_sum, true), scene(file, epe_sum * 0.5, false)}, {0.25, 1.0 / 3.0}};
+}
+
+nlohmann::json header() { return {{"files", {"a.npz", "b.npz", "c.npz"}}, {"methods", {"zero flow", "ICP rigid"}}}; }
+
+std::string temp_path(const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/sceneflow_journal_" + name;
+  std::filesystem::remove(path);
+  return path;
+}
+
+std::string contents(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(EvalJournal, SceneRecordsRoundTripExactly) {
+  for (bool three_way : {true, false}) {
+    const SceneResult s = scene("000123.npz", 123.456789012345678, three_way);
+    EXPECT_TRUE(same(scene_from_json(nlohmann::json::parse(scene_to_json(s).dump())), s));
+  }
+}
+
+TEST(EvalJournal, RefusesImpossibleSums) {
+  nlohmann::json j = scene_to_json(scene("x", 1.0, false));
+  j["all"][2] = 5000;  // more ACC hits than points
+  EXPECT_THROW(scene_from_json(j), core::Error);
+  j = scene_to_json(scene("x", 1.0, false));
+  j["moving"] = "many";
+  EXPECT_THROW(scene_from_json(j), core::Error);
+  j = scene_to_json(scene("x", 1.0, false));
+  j["motion"] = "telepathy";
+  EXPECT_THROW(scene_from_json(j), core::Error);
+}
+
+TEST(EvalJournal, ReopenedJournalHoldsTheRecordsInOrder) {
+  const std::string path = temp_path("reopen.jsonl");
+  {
+    EvalJournal journal(path, header());
+    EXPECT_TRUE(journal.records().empty());
+    journal.append(record("a.npz", 10.0 / 3.0));
+    journal.append(record("b.npz", 20.0 / 7.0));
+  }
+  const EvalJournal again(path, header());
+  ASSERT_EQ(again.records().size(), 2u);
+  const JournalRecord expected = record("b.npz", 20.0 / 7.0);
+  const JournalRecord& got = again.records()[1];
+  EXPECT_EQ(got.file, "b.npz");
+  ASSERT_EQ(got.scenes.size(), 2u);
+  EXPECT_TRUE(same(got.scenes[0], expected.scenes[0]));
+  EXPECT_TRUE(same(got.scenes[1], expected.scenes[1]));
+  EXPECT_EQ(got.seconds, expected.seconds);
+}
+
+TEST(EvalJournal, RefusesAJournalOfAnotherRun) {
+  const std::string path = temp_path("other.jsonl");
+  { EvalJournal journal(path, header()); }
+  nlohmann::json other = header();
+  other["methods"].push_back("NSFP");
+  try {
+    EvalJournal journal(path, other);
+    FAIL() << "a journal of other methods was continued";
+  } catch (const core::FileError& e) {
+    EXPECT_EQ(e.path(), path);
+    EXPECT_NE(std::string(e.what()).find("other pairs, methods or options"), std::string::npos) << e.what();
+  }
+}
+
+TEST(EvalJournal, DropsARecordTornByAKillAndAppendsAfterTheLastWholeOne) {
+  const std::string path = temp_path("torn.jsonl");
+  {
+    EvalJournal journal(path, header());
+    journal.append(record("a.npz", 1.0));
+  }
+  const std::string whole = contents(path);
+  {
+    std::ofstream out(path, std::ios::app | std::ios::binary);
+    out << R"({"file":"b.npz","scores":[{"scene":{"name")";  // the kill came mid-line
+  }
+  {
+    EvalJournal journal(path, header());
+    ASSERT_EQ(journal.records().size(), 1u);
+    EXPECT_EQ(contents(path), whole);  // the torn tail is gone
+    journal.append(record("b.npz", 2.0));
+  }
+  const EvalJournal again(path, header());
+  ASSERT_EQ(again.records().size(), 2u);
+  EXPECT_EQ(again.records()[1].file, "b.npz");
+}
+
+TEST(EvalJournal, ADamagedRecordInTheMiddleIsAnErrorNamingItsLine) {
+  const std::string path = temp_path("damaged.jsonl");
+  {
+    EvalJournal journal(path, header());
+    journal.append(record("a.npz", 1.0));
+  }
+  {
+    std::ofstream out(path, std::ios::app | std::ios::binary);
+    out << "{\"file\":\"b.npz\",\"scores\":[]}\n";  // whole JSON, but no scores
+  }
+  for (const char* text : {"", "not json\n"}) {
+    if (*text != '\0') {
+      std::ofstream out(path, std::ios::trunc | std::ios::binary);
+      out << text;
+    }
+    try {
+      EvalJournal journal(path, header());
+      FAIL() << "a damaged journal was read";
+    } catch (const core::FileError& e) {
+      EXPECT_EQ(e.path(), path);
+      EXPECT_NE(std::string(e.what()).find("line"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sceneflow::eval
