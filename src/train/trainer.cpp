@@ -113,16 +113,23 @@ class RunLog {
   RunLog(std::string path, const std::function<void(const json&)>& observer)
       : path_(std::move(path)), observer_(observer) {}
 
-  void truncate_after(std::int64_t step) {
+  // Returns whether the kept records include the checkpoint record of `step` (a kill between writing the
+  // checkpoint and logging it leaves it out).
+  bool truncate_after(std::int64_t step) {
     std::ifstream in(path_);
     std::string kept, line;
+    bool checkpoint_logged = false;
     while (std::getline(in, line)) {
       const json record = json::parse(line, nullptr, /*allow_exceptions=*/false);
       if (record.is_discarded() || !record.is_object()) continue;  // a line cut by a kill
-      if (record.value("step", std::int64_t{0}) <= step) kept += line + "\n";
+      const std::int64_t record_step = record.value("step", std::int64_t{0});
+      if (record_step > step) continue;
+      kept += line + "\n";
+      if (record_step == step && record.value("type", std::string()) == "checkpoint") checkpoint_logged = true;
     }
     in.close();
     io::write_file_atomically(path_, to_bytes(kept));
+    return checkpoint_logged;
   }
 
   void write(const json& record) {
@@ -289,7 +296,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   if (options.resume) {
     state = load_checkpoint(checkpoint_path, model, adam).state;
     model->to(device);
-    log.truncate_after(state.step);
+    if (!log.truncate_after(state.step) && state.step > 0) {
+      log.write({{"type", "checkpoint"}, {"step", state.step}, {"path", checkpoint_path}});
+    }
   } else {
     io::write_file_atomically((dir / kLogFile).string(), {});
   }

@@ -84,6 +84,37 @@ TEST(Trainer, ResumedRunReproducesTheUninterruptedRunBitForBit) {
   for (std::size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(at::equal(w1[i], w2[i])) << "tensor " << i;
 }
 
+TEST(Trainer, ARunKilledBeforeItLoggedItsCheckpointLogsItWhenResumed) {
+  const test::TempDir dir("resume_unlogged");
+  test::write_sequences(dir.path() / "seqs", 2, 4, 80, 12);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["schedule"]["checkpoint_every"] = 3;
+  run_training(config, run_options(dir.str("straight")));
+
+  TrainRunOptions first = run_options(dir.str("split"));
+  first.stop_at_step = 3;
+  run_training(config, first);
+  // The kill came after checkpoint.pt of step 3 was renamed into place and before the log said so.
+  const fs::path log_path = dir.path() / "split" / "log.jsonl";
+  std::ifstream in(log_path);
+  std::string kept, line;
+  while (std::getline(in, line)) {
+    if (json::parse(line).value("type", "") != "checkpoint") kept += line + "\n";
+  }
+  in.close();
+  std::ofstream(log_path, std::ios::trunc) << kept;
+  ASSERT_TRUE(read_log(dir.str("split"), "checkpoint").empty());
+  TrainRunOptions second = run_options(dir.str("split"));
+  second.resume = true;
+  run_training(json(), second);
+
+  std::vector<std::int64_t> straight, split;
+  for (const json& r : read_log(dir.str("straight"), "checkpoint")) straight.push_back(r.at("step"));
+  for (const json& r : read_log(dir.str("split"), "checkpoint")) split.push_back(r.at("step"));
+  EXPECT_EQ(split, straight);
+  EXPECT_EQ(straight, (std::vector<std::int64_t>{3, 6}));
+}
+
 TEST(Trainer, SelfSupervisedLossesDoNotDependOnTheStoredGroundTruth) {
   // Two datasets with identical frames whose stored flow differs by a factor 1000: a self-supervised run
   // that could see the flow anywhere would log different numbers.
