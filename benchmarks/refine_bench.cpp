@@ -7,8 +7,12 @@
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <random>
+
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/sim/dataset.hpp"
 
 namespace {
@@ -74,5 +78,50 @@ void BM_RigidClusters120k(benchmark::State& state) {
   state.counters["refined_points"] = static_cast<double>(stats.points_refined);
 }
 BENCHMARK(BM_RigidClusters120k)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The clustering alone (registration::euclidean_clusters, the default 1.25 m radius) on the non-ground frame-1
+// points of the same pair, and on a denser cloud: `arg` points on two 120 m walls and 841 boxes within 60 m
+// (what scripts/limits.sh feeds `infer`, at 2M points), where a radius search per point meets thousands of
+// neighbours.
+void BM_EuclideanClusters120k(benchmark::State& state) {
+  const core::FramePair& pair = sweep_pair();
+  const data::Indices keep = data::non_ground(pair.pos1, ransac_ground());
+  const core::Points points = core::select_rows(pair.pos1, keep);
+  std::int32_t clusters = 0;
+  for (auto _ : state) {
+    const std::vector<std::int32_t> labels = registration::euclidean_clusters(points, 1.25, 10);
+    clusters = *std::max_element(labels.begin(), labels.end()) + 1;
+  }
+  state.counters["points"] = static_cast<double>(points.rows());
+  state.counters["clusters"] = clusters;
+}
+BENCHMARK(BM_EuclideanClusters120k)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+core::Points walls_and_boxes(std::int64_t n) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  core::Points p(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (i % 2 == 0) {
+      p.row(i) << (i % 4 == 0 ? -20.f : 25.f), -60.f + 120.f * u(rng), -1.7f + 4.7f * u(rng);
+    } else {
+      const float cx = 4.f * static_cast<float>(i % 29) - 56.f, cy = 4.f * static_cast<float>((i / 29) % 29) - 56.f;
+      p.row(i) << cx + 2.f * u(rng), cy + 1.5f * u(rng), -1.7f + 1.7f * u(rng);
+    }
+  }
+  return p;
+}
+
+void BM_EuclideanClustersDense(benchmark::State& state) {
+  const core::Points points = walls_and_boxes(state.range(0));
+  std::int32_t clusters = 0;
+  for (auto _ : state) {
+    const std::vector<std::int32_t> labels = registration::euclidean_clusters(points, 1.25, 10);
+    clusters = *std::max_element(labels.begin(), labels.end()) + 1;
+  }
+  state.counters["points"] = static_cast<double>(points.rows());
+  state.counters["clusters"] = clusters;
+}
+BENCHMARK(BM_EuclideanClustersDense)->Arg(100'000)->Arg(400'000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -1,52 +1,132 @@
 #include "sceneflow/registration/clusters.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
+#include <tuple>
+#include <unordered_map>
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/registration/point_index.hpp"
 
 namespace sceneflow::registration {
 
+namespace {
+
+// A cubic cell of the clustering grid, as integer coordinates.
+struct CellKey {
+  std::int64_t x, y, z;
+  bool operator==(const CellKey& o) const { return x == o.x && y == o.y && z == o.z; }
+  bool operator<(const CellKey& o) const { return std::tie(x, y, z) < std::tie(o.x, o.y, o.z); }
+};
+
+struct CellKeyHash {
+  std::size_t operator()(const CellKey& k) const {
+    return static_cast<std::size_t>(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+  }
+};
+
+}  // namespace
+
+// Single linkage on a grid of cells of side radius/sqrt(3) (shrunk a little): any two points of one cell are
+// within the radius, so a cell is linked as a whole, and two cells are linked when some pair of their points is.
+// Only cells up to two apart can hold such a pair. The per-point radius search this replaces visited every
+// neighbour of every point, which on a dense sweep (thousands of points within 1.25 m) took minutes.
 std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double radius, std::int64_t min_points) {
   const std::int64_t n = points.rows();
-  std::vector<std::int32_t> component(static_cast<std::size_t>(n), -1);
-  if (n == 0) return component;
-  const PointIndex index(points);
-  std::vector<std::vector<std::int64_t>> members;
-  std::vector<std::int64_t> frontier, neighbours;
-  for (std::int64_t seed = 0; seed < n; ++seed) {
-    if (component[static_cast<std::size_t>(seed)] >= 0) continue;
-    const auto id = static_cast<std::int32_t>(members.size());
-    members.emplace_back();
-    component[static_cast<std::size_t>(seed)] = id;
-    frontier.assign(1, seed);
-    while (!frontier.empty()) {
-      const std::int64_t i = frontier.back();
-      frontier.pop_back();
-      members.back().push_back(i);
-      const float query[3] = {points(i, 0), points(i, 1), points(i, 2)};
-      index.within(query, static_cast<float>(radius), neighbours);
-      for (std::int64_t j : neighbours) {
-        if (component[static_cast<std::size_t>(j)] >= 0) continue;
-        component[static_cast<std::size_t>(j)] = id;
-        frontier.push_back(j);
+  std::vector<std::int32_t> labels(static_cast<std::size_t>(n), -1);
+  if (n == 0) return labels;
+  const double side = radius / std::sqrt(3.0) * (1.0 - 1e-4);
+  const auto r2 = static_cast<float>(radius * radius);
+  std::vector<CellKey> key(static_cast<std::size_t>(n));
+  // Clamped so that absurd coordinates cannot overflow the integer cell (points 1e15 cells out share a cell).
+  const auto cell = [&](std::int64_t i, int axis) {
+    return static_cast<std::int64_t>(std::clamp(std::floor(points(i, axis) / side), -1e15, 1e15));
+  };
+  for (std::int64_t i = 0; i < n; ++i) key[static_cast<std::size_t>(i)] = {cell(i, 0), cell(i, 1), cell(i, 2)};
+  // Points sorted by cell: cell c holds order[start[c] .. start[c + 1]).
+  std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::int64_t a, std::int64_t b) {
+    return key[static_cast<std::size_t>(a)] < key[static_cast<std::size_t>(b)];
+  });
+  std::vector<std::size_t> start;
+  std::unordered_map<CellKey, std::size_t, CellKeyHash> cell_of;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const CellKey& c = key[static_cast<std::size_t>(order[k])];
+    if (k == 0 || !(c == key[static_cast<std::size_t>(order[k - 1])])) {
+      cell_of.emplace(c, start.size());
+      start.push_back(k);
+    }
+  }
+  const std::size_t cells = start.size();
+  start.push_back(order.size());
+
+  std::vector<std::size_t> parent(cells);
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  const auto linked = [&](std::size_t a, std::size_t b) {
+    for (std::size_t i = start[a]; i < start[a + 1]; ++i) {
+      const auto p = points.row(order[i]);
+      for (std::size_t j = start[b]; j < start[b + 1]; ++j) {
+        const auto q = points.row(order[j]);
+        const float dx = p(0) - q(0), dy = p(1) - q(1), dz = p(2) - q(2);
+        if (dx * dx + dy * dy + dz * dz <= r2) return true;
+      }
+    }
+    return false;
+  };
+  // Half of the offsets in [-2, 2]^3, nearest first, so that most far pairs are already joined when reached.
+  std::vector<std::array<int, 3>> offsets;
+  for (int dx = -2; dx <= 2; ++dx) {
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dz = -2; dz <= 2; ++dz) {
+        if (std::make_tuple(dx, dy, dz) > std::make_tuple(0, 0, 0)) offsets.push_back({dx, dy, dz});
       }
     }
   }
-  // Components were found in order of their lowest point index; relabel by decreasing size.
-  std::vector<std::int32_t> order(members.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::int32_t a, std::int32_t b) { return members[a].size() > members[b].size(); });
-  std::vector<std::int32_t> labels(static_cast<std::size_t>(n), -1);
-  std::int32_t next = 0;
-  for (std::int32_t c : order) {
-    if (static_cast<std::int64_t>(members[c].size()) < min_points) break;
-    for (std::int64_t i : members[c]) labels[static_cast<std::size_t>(i)] = next;
-    ++next;
+  const auto gap = [](const std::array<int, 3>& d) {
+    int g = 0;
+    for (int v : d) g += std::max(std::abs(v) - 1, 0);
+    return g;
+  };
+  std::stable_sort(offsets.begin(), offsets.end(), [&](const auto& a, const auto& b) { return gap(a) < gap(b); });
+  for (const auto& d : offsets) {
+    for (std::size_t a = 0; a < cells; ++a) {
+      const CellKey& c = key[static_cast<std::size_t>(order[start[a]])];
+      const auto other = cell_of.find({c.x + d[0], c.y + d[1], c.z + d[2]});
+      if (other == cell_of.end()) continue;
+      const std::size_t ra = find(a), rb = find(other->second);
+      if (ra != rb && linked(a, other->second)) parent[ra] = rb;
+    }
   }
+
+  // Components by decreasing size, ties by their lowest point index.
+  std::vector<std::int64_t> size(cells, 0), lowest(cells, n);
+  std::vector<std::size_t> root(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::size_t r = find(cell_of.at(key[static_cast<std::size_t>(i)]));
+    root[static_cast<std::size_t>(i)] = r;
+    ++size[r];
+    lowest[r] = std::min(lowest[r], i);
+  }
+  std::vector<std::size_t> roots;
+  for (std::size_t c = 0; c < cells; ++c) {
+    if (size[c] > 0) roots.push_back(c);
+  }
+  std::sort(roots.begin(), roots.end(), [&](std::size_t a, std::size_t b) {
+    return size[a] != size[b] ? size[a] > size[b] : lowest[a] < lowest[b];
+  });
+  std::vector<std::int32_t> label_of(cells, -1);
+  for (std::size_t k = 0; k < roots.size() && size[roots[k]] >= min_points; ++k) {
+    label_of[roots[k]] = static_cast<std::int32_t>(k);
+  }
+  for (std::int64_t i = 0; i < n; ++i)
+    labels[static_cast<std::size_t>(i)] = label_of[root[static_cast<std::size_t>(i)]];
   return labels;
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <numeric>
 #include <random>
@@ -86,6 +87,26 @@ TEST(EuclideanClusters, MatchUnionFindOverAllPairs) {
     }
   }
   EXPECT_TRUE(euclidean_clusters(core::Points(0, 3), 0.5, 1).empty());
+}
+
+TEST(EuclideanClusters, MatchUnionFindOnDenseSurfacesWithNarrowGaps) {
+  // Hundreds of points per linking radius (a close wall of a dense sweep), walls split by gaps just below and
+  // just above the radius, and scattered points between them.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  core::Points cloud(2400, 3);
+  for (Eigen::Index i = 0; i < cloud.rows(); ++i) {
+    const int wall = static_cast<int>(i % 4);
+    const float x0 = std::array<float, 4>{0.f, 3.1f, 6.0f + 0.9f, 0.f}[static_cast<std::size_t>(wall)];
+    if (wall == 3) {
+      cloud.row(i) << 10.f * u(rng), 3.f * u(rng), 3.f * u(rng);
+    } else {
+      cloud.row(i) << x0 + 3.f * u(rng), 0.5f * u(rng), 2.f * u(rng);
+    }
+  }
+  for (double radius : {0.25, 0.5, 1.25}) {
+    EXPECT_EQ(euclidean_clusters(cloud, radius, 3), brute_force_clusters(cloud, radius, 3)) << "radius " << radius;
+  }
 }
 
 // Points on the faces of an axis-aligned box [lo, hi] normal to the first `axes` axes (2: the vertical faces, what
