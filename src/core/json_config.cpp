@@ -40,7 +40,9 @@ void apply_override(nlohmann::json& config, const std::string& assignment) {
     const std::string part = key.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
     if (part.empty()) throw ConfigError(key, "empty component in override key");
     if (node->is_array()) {  // "data.train.0.path": an index into an existing array
-      if (part.find_first_not_of("0123456789") != std::string::npos || std::stoul(part) >= node->size()) {
+      // At most 9 digits: a longer index is out of any array here, and std::stoul would throw on it.
+      if (part.find_first_not_of("0123456789") != std::string::npos || part.size() > 9 ||
+          std::stoul(part) >= node->size()) {
         throw ConfigError(key, "'" + part + "' is not an index of the array (size " + std::to_string(node->size()) + ")");
       }
       const std::size_t index = std::stoul(part);

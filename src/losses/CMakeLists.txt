@@ -4,6 +4,7 @@ add_library(sceneflow_losses
   nearest_neighbour_loss.cpp
   cycle_consistency_loss.cpp
   self_supervised_loss.cpp
+  self_supervised_options.cpp
 )
 add_library(sceneflow::losses ALIAS sceneflow_losses)
 sceneflow_target_defaults(sceneflow_losses)

@@ -13,27 +13,6 @@
 
 namespace sceneflow::losses {
 
-namespace {
-
-void check_weight(double value, const std::string& key) {
-  if (!std::isfinite(value) || value < 0) {
-    throw core::ConfigError(key, "must be a finite number >= 0, got " + std::to_string(value));
-  }
-}
-
-}  // namespace
-
-void SelfSupervisedLossOptions::validate(const std::string& prefix) const {
-  check_weight(w_nn, prefix + ".w_nn");
-  check_weight(w_cycle, prefix + ".w_cycle");
-  if (!std::isfinite(lambda) || lambda < 0 || lambda > 1) {
-    throw core::ConfigError(prefix + ".lambda", "must lie in [0,1], got " + std::to_string(lambda));
-  }
-  if (w_nn == 0 && w_cycle == 0) {
-    throw core::ConfigError(prefix + ".w_nn", "w_nn and w_cycle are both 0: nothing to train");
-  }
-}
-
 SelfSupervisedLoss self_supervised_loss(const FlowFunction& flow, const at::Tensor& pos1, const at::Tensor& pos2,
                                         const SelfSupervisedLossOptions& options) {
   options.validate();

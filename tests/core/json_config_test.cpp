@@ -61,6 +61,8 @@ TEST(ApplyOverride, IndexesIntoArrays) {
   EXPECT_EQ(config["data"]["train"][0]["path"], "a");
   EXPECT_THROW(apply_override(config, "data.train.2.path=x"), ConfigError);
   EXPECT_THROW(apply_override(config, "data.train.first.path=x"), ConfigError);
+  // An index beyond any integer type is the same one-line error, not std::out_of_range.
+  EXPECT_THROW(apply_override(config, "data.train.123456789012345678901234567890.path=x"), ConfigError);
 }
 
 TEST(ApplyOverride, RejectsMalformedAssignments) {
