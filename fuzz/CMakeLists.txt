@@ -56,3 +56,25 @@ sceneflow_target_defaults(fuzz_make_corpus)
 target_compile_options(fuzz_make_corpus PRIVATE -fsanitize=${SCENEFLOW_FUZZ_SANITIZERS})
 target_link_options(fuzz_make_corpus PRIVATE -fsanitize=${SCENEFLOW_FUZZ_SANITIZERS})
 target_link_libraries(fuzz_make_corpus PRIVATE sceneflow_io_fuzz)
+
+# fuzz_config reads JSON configuration files: the training config (train/train_config.cpp and the option structs it
+# fills) and the simulator's dataset spec (all of sim/). Those sources are compiled here with the sanitizers;
+# LibTorch (option structs carry torch::arg) and fmt are linked as they are.
+file(GLOB SCENEFLOW_SIM_SOURCES_FOR_FUZZ ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
+file(GLOB SCENEFLOW_REGISTRATION_SOURCES_FOR_FUZZ ${PROJECT_SOURCE_DIR}/src/registration/*.cpp)
+add_executable(fuzz_config config_fuzzer.cpp
+  ${SCENEFLOW_SIM_SOURCES_FOR_FUZZ}
+  ${SCENEFLOW_REGISTRATION_SOURCES_FOR_FUZZ}
+  ${PROJECT_SOURCE_DIR}/src/core/json_config.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/version.cpp
+  ${PROJECT_SOURCE_DIR}/src/data/transforms.cpp
+  ${PROJECT_SOURCE_DIR}/src/losses/self_supervised_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/train/train_config.cpp
+  ${PROJECT_SOURCE_DIR}/src/train/json_reader.cpp
+  ${PROJECT_SOURCE_DIR}/src/nn/flownet3d_options.cpp)
+sceneflow_target_defaults(fuzz_config)
+target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/src/train ${PROJECT_SOURCE_DIR}/src/sim)
+target_compile_definitions(fuzz_config PRIVATE SCENEFLOW_VERSION="${PROJECT_VERSION}")
+target_compile_options(fuzz_config PRIVATE -fsanitize=fuzzer,${SCENEFLOW_FUZZ_SANITIZERS} ${SCENEFLOW_FUZZ_COMMON_FLAGS})
+target_link_options(fuzz_config PRIVATE -fsanitize=fuzzer,${SCENEFLOW_FUZZ_SANITIZERS})
+target_link_libraries(fuzz_config PRIVATE sceneflow_io_fuzz fmt::fmt torch nanoflann::nanoflann)

@@ -11,7 +11,8 @@
 # write each input into a small log under /dev/shm/sceneflow_fuzz_<pid>/: kitti_log (KITTI odometry/raw index
 # files, plain-sweeps poses.txt/times.txt, read_poses), nuscenes_log (one JSON table or .pcd.bin sweep of a
 # tiny dataroot), av2_log (one Feather file of a copy of tests/io/data/av2-log); torch_archive (the check every
-# model file and checkpoint passes before LibTorch reads it, nn/torch_archive.hpp). SCENEFLOW_FUZZ_VERBOSE=1
+# model file and checkpoint passes before LibTorch reads it, nn/torch_archive.hpp); config (the JSON
+# configuration readers: a first line read as a --set override, the rest as a train --config and a simulate --config). SCENEFLOW_FUZZ_VERBOSE=1
 # makes the log targets print what an input reads to (build-fuzz/fuzz/fuzz_kitti_log <file>).
 #
 # Findings (crash-*, leak-*, timeout-*, oom-* inputs) land in
@@ -26,7 +27,7 @@ if [[ -n $runs ]]; then budget+=(-runs="$runs"); fi
 build=${FUZZ_BUILD_DIR:-build-fuzz}
 jobs=${FUZZ_JOBS:-2}
 targets=("$@")
-if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin feather kitti_log nuscenes_log av2_log torch_archive); fi
+if [[ ${#targets[@]} -eq 0 ]]; then targets=(npy npz ply pcd bin feather kitti_log nuscenes_log av2_log torch_archive config); fi
 
 generator=()
 if [[ ! -f "$build/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi

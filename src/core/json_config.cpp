@@ -13,11 +13,17 @@ nlohmann::json load_json_file(const std::string& path) {
   if (!in) throw FileError(path, "cannot open file");
   std::stringstream buffer;
   buffer << in.rdbuf();
+  return parse_json_config(buffer.str(), path);
+}
+
+nlohmann::json parse_json_config(const std::string& text, const std::string& path) {
   nlohmann::json config;
   try {
-    config = nlohmann::json::parse(buffer.str());
+    config = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw FileError(path, "invalid JSON at byte " + std::to_string(e.byte));
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range: "1e999"
+    throw FileError(path, std::string("invalid JSON: ") + e.what());
   }
   if (!config.is_object()) throw FileError(path, "expected a JSON object at the top level");
   return config;
@@ -43,7 +49,8 @@ void apply_override(nlohmann::json& config, const std::string& assignment) {
       // At most 9 digits: a longer index is out of any array here, and std::stoul would throw on it.
       if (part.find_first_not_of("0123456789") != std::string::npos || part.size() > 9 ||
           std::stoul(part) >= node->size()) {
-        throw ConfigError(key, "'" + part + "' is not an index of the array (size " + std::to_string(node->size()) + ")");
+        throw ConfigError(key,
+                          "'" + part + "' is not an index of the array (size " + std::to_string(node->size()) + ")");
       }
       const std::size_t index = std::stoul(part);
       if (dot == std::string::npos) {

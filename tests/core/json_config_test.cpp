@@ -41,9 +41,19 @@ TEST(LoadJsonFile, SyntaxErrorNamesPathAndByte) {
   }
 }
 
-TEST(LoadJsonFile, RejectsNonObject) {
-  EXPECT_THROW(load_json_file(write_temp("array.json", "[1, 2]")), FileError);
+TEST(LoadJsonFile, NumberBeyondDoubleRangeNamesPath) {
+  // The JSON library reports "1e999" as out_of_range, not as a parse error: still the file's one-line error.
+  const std::string path = write_temp("huge.json", R"({"train": {"lr": -5e997}})");
+  try {
+    load_json_file(path);
+    FAIL();
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.path(), path);
+    EXPECT_NE(e.reason().find("invalid JSON"), std::string::npos) << e.reason();
+  }
 }
+
+TEST(LoadJsonFile, RejectsNonObject) { EXPECT_THROW(load_json_file(write_temp("array.json", "[1, 2]")), FileError); }
 
 TEST(ApplyOverride, ParsesJsonValuesAndCreatesObjects) {
   nlohmann::json config = {{"train", {{"lr", 1e-4}}}};

@@ -11,6 +11,10 @@ namespace sceneflow::core {
 /// parse error's position.
 nlohmann::json load_json_file(const std::string& path);
 
+/// The same for the text of a file named `path` (FileError naming it for invalid JSON, a number beyond the
+/// range of a double, or a top level that is not an object).
+nlohmann::json parse_json_config(const std::string& text, const std::string& path);
+
 /// Applies "dotted.key=value" to `config`. The value is parsed as JSON when it
 /// is valid JSON (numbers, true/false, null, arrays, quoted strings) and taken
 /// as a plain string otherwise. Intermediate objects are created as needed.
