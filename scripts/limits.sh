@@ -5,6 +5,7 @@
 # python3 (it writes the inputs) and, for the full-disk case, root (it mounts a 1 MiB tmpfs).
 #
 #   scripts/limits.sh                     every case, inputs and outputs under LIMITS_DIR (/tmp/sceneflow-limits)
+#   LIMITS_MEMORY=1 scripts/limits.sh     also peak memory of infer on 20k to 1M points (network, ICP+clusters)
 #
 # SCENEFLOW (default build/apps/sceneflow/sceneflow) is the binary; each command runs with --threads 2 and is
 # stopped after LIMITS_TIMEOUT seconds (default 300; rc 124 in the table).
@@ -18,7 +19,7 @@ rm -rf "$dir"
 mkdir -p "$dir"
 
 # The inputs: binary PLY sweeps (frame 2 is frame 1 moved 0.3 m along x), and files whose headers lie.
-python3 - "$dir" <<'PY'
+python3 - "$dir" "${LIMITS_MEMORY:-0}" <<'PY'
 import math, random, struct, sys
 d = sys.argv[1]
 def ply(path, pts):
@@ -41,6 +42,8 @@ def scene(n):  # a ground plane, walls and boxes within 60 m, like a sweep's sur
             pts.append((cx + rng.uniform(0, 2), cy + rng.uniform(0, 1.5), rng.uniform(-1.7, 0)))
     return pts
 pair("big", scene(2_000_000))
+if sys.argv[2] == "1":  # LIMITS_MEMORY: the sizes of the peak-memory fit
+    for n in (20_000, 100_000, 500_000, 1_000_000): pair(f"mem{n}_", scene(n))
 pair("identical", [(1.0, 2.0, 0.5)] * 5000)
 pair("collinear", [(0.01 * i, 0.0, 0.0) for i in range(5000)])
 pair("coplanar", [(rng.uniform(-30, 30), rng.uniform(-30, 30), 0.0) for _ in range(5000)])
@@ -108,6 +111,16 @@ run "infer: NaN/Inf points" "$dir/nf.npy" infer "$dir/nonfinite1.ply" "$dir/nonf
 run "infer: NaN/Inf, --drop-non-finite" "$dir/nf-drop.npy" infer "$dir/nonfinite1.ply" "$dir/nonfinite2.ply" -m "$model" \
   --drop-non-finite -o "$dir/nf-drop.npy"
 run "infer: empty file" "$dir/e.npy" infer "$dir/empty.ply" "$dir/few2.ply" -m "$model" -o "$dir/e.npy"
+
+# Peak memory against the number of points (LIMITS_MEMORY=1), for the formula in docs/reliability.md.
+if [[ ${LIMITS_MEMORY:-0} == 1 ]]; then
+  for n in 20000 100000 500000 1000000; do
+    run "memory: $n points, network" "$dir/m.npy" infer "$dir/mem${n}_1.ply" "$dir/mem${n}_2.ply" -m "$model" \
+      -o "$dir/m.npy"
+    run "memory: $n points, ICP+clusters" "$dir/m.npy" infer "$dir/mem${n}_1.ply" "$dir/mem${n}_2.ply" \
+      --ground ransac --ego-motion icp --refine clusters -o "$dir/m.npy"
+  done
+fi
 
 # A full disk: a 1 MiB tmpfs holding an earlier result; a bigger output must fail cleanly and leave it intact.
 if [[ $(id -u) -eq 0 ]] && mkdir -p "$dir/full" && mount -t tmpfs -o size=1m tmpfs "$dir/full" 2>/dev/null; then
