@@ -34,6 +34,13 @@ void apply_override(nlohmann::json& config, const std::string& assignment) {
   if (eq == std::string::npos || eq == 0) {
     throw ConfigError(assignment, "an override must look like key=value (e.g. train.lr=1e-4)");
   }
+  try {
+    // Config files are UTF-8 (the parser checks); a command-line string need not be, and every later dump
+    // of the config (the checkpoint, messages) would throw on it.
+    (void)nlohmann::json(assignment).dump();
+  } catch (const nlohmann::json::type_error&) {
+    throw ConfigError(assignment.substr(0, eq), "the override is not valid UTF-8 text");
+  }
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
   nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);

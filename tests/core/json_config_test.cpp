@@ -73,6 +73,9 @@ TEST(ApplyOverride, IndexesIntoArrays) {
   EXPECT_THROW(apply_override(config, "data.train.first.path=x"), ConfigError);
   // An index beyond any integer type is the same one-line error, not std::out_of_range.
   EXPECT_THROW(apply_override(config, "data.train.123456789012345678901234567890.path=x"), ConfigError);
+  // A value that is not UTF-8 would make every later dump of the config throw: refused here.
+  EXPECT_THROW(apply_override(config, "data.train.0.path=\xff\xfe"), ConfigError);
+  EXPECT_EQ(config["data"]["train"][0]["path"], "a");
 }
 
 TEST(ApplyOverride, RejectsMalformedAssignments) {
