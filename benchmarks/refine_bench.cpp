@@ -83,10 +83,8 @@ BENCHMARK(BM_RigidClusters120k)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->
 // points of the same pair, and on a denser cloud: `arg` points on two 120 m walls and 841 boxes within 60 m
 // (what scripts/limits.sh feeds `infer`, at 2M points), where a radius search per point meets thousands of
 // neighbours.
-void BM_EuclideanClusters120k(benchmark::State& state) {
-  const core::FramePair& pair = sweep_pair();
-  const data::Indices keep = data::non_ground(pair.pos1, ransac_ground());
-  const core::Points points = core::select_rows(pair.pos1, keep);
+// Times euclidean_clusters at the refinement's defaults (1.25 m, clusters of 10 points or more) on `points`.
+void run_clustering(benchmark::State& state, const core::Points& points) {
   std::int32_t clusters = 0;
   for (auto _ : state) {
     const std::vector<std::int32_t> labels = registration::euclidean_clusters(points, 1.25, 10);
@@ -94,6 +92,13 @@ void BM_EuclideanClusters120k(benchmark::State& state) {
   }
   state.counters["points"] = static_cast<double>(points.rows());
   state.counters["clusters"] = clusters;
+}
+
+void BM_EuclideanClusters120k(benchmark::State& state) {
+  const core::FramePair& pair = sweep_pair();
+  const data::Indices keep = data::non_ground(pair.pos1, ransac_ground());
+  const core::Points points = core::select_rows(pair.pos1, keep);
+  run_clustering(state, points);
 }
 BENCHMARK(BM_EuclideanClusters120k)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -114,13 +119,7 @@ core::Points walls_and_boxes(std::int64_t n) {
 
 void BM_EuclideanClustersDense(benchmark::State& state) {
   const core::Points points = walls_and_boxes(state.range(0));
-  std::int32_t clusters = 0;
-  for (auto _ : state) {
-    const std::vector<std::int32_t> labels = registration::euclidean_clusters(points, 1.25, 10);
-    clusters = *std::max_element(labels.begin(), labels.end()) + 1;
-  }
-  state.counters["points"] = static_cast<double>(points.rows());
-  state.counters["clusters"] = clusters;
+  run_clustering(state, points);
 }
 BENCHMARK(BM_EuclideanClustersDense)->Arg(100'000)->Arg(400'000)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -53,12 +53,14 @@ std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double 
   });
   std::vector<std::size_t> start;
   std::unordered_map<CellKey, std::size_t, CellKeyHash> cell_of;
+  std::vector<std::size_t> point_cell(static_cast<std::size_t>(n));
   for (std::size_t k = 0; k < order.size(); ++k) {
     const CellKey& c = key[static_cast<std::size_t>(order[k])];
     if (k == 0 || !(c == key[static_cast<std::size_t>(order[k - 1])])) {
       cell_of.emplace(c, start.size());
       start.push_back(k);
     }
+    point_cell[static_cast<std::size_t>(order[k])] = start.size() - 1;
   }
   const std::size_t cells = start.size();
   start.push_back(order.size());
@@ -109,7 +111,7 @@ std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double 
   std::vector<std::int64_t> size(cells, 0), lowest(cells, n);
   std::vector<std::size_t> root(static_cast<std::size_t>(n));
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::size_t r = find(cell_of.at(key[static_cast<std::size_t>(i)]));
+    const std::size_t r = find(point_cell[static_cast<std::size_t>(i)]);
     root[static_cast<std::size_t>(i)] = r;
     ++size[r];
     lowest[r] = std::min(lowest[r], i);
