@@ -6,6 +6,7 @@ add_executable(sceneflow
   convert_command.cpp
   infer_command.cpp
   render_command.cpp
+  view_command.cpp
   reproduce_command.cpp
   simulate_command.cpp
   train_command.cpp
@@ -13,6 +14,9 @@ add_executable(sceneflow
   curves_command.cpp
 )
 sceneflow_target_defaults(sceneflow)
+# The viewer's page and three.js are read at run time: from SCENEFLOW_VIEWER_DIR, an installed share/sceneflow/viewer,
+# or this source tree (viewer/ and node_modules/, see scripts/setup.sh).
+target_compile_definitions(sceneflow PRIVATE SCENEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(sceneflow PRIVATE sceneflow::core CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   torch ${CMAKE_DL_LIBS})
 foreach(lib sceneflow_io sceneflow_data sceneflow_sim sceneflow_ops sceneflow_nn sceneflow_metrics sceneflow_infer

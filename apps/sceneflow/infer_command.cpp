@@ -16,8 +16,8 @@
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
-#include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/arrays.hpp"
+#include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
@@ -25,6 +25,7 @@
 #include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
 #include "sceneflow/viz/flow_colour.hpp"
+#include "viewer_support.hpp"
 
 namespace sceneflow::cli {
 
@@ -53,6 +54,7 @@ struct InferArgs {
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
+  std::string view;    // --view: one viewer file for every pair
   std::string format;  // --format: read the folder as a log of this layout
   std::string scene;   // --scene (nuScenes)
 };
@@ -106,8 +108,8 @@ metrics::FlowErrorSums score(const core::FramePair& pair, const infer::FlowPredi
 }
 
 void print_metrics(const std::string& label, const metrics::FlowErrorSums& s) {
-  fmt::print("{}: EPE3D {:.4f} m  ACC(0.05) {:.2f}%  ACC(0.1) {:.2f}%  Outliers {:.2f}%  ({} points)\n", label,
-             s.epe(), 100 * s.acc_strict_rate(), 100 * s.acc_relaxed_rate(), 100 * s.outlier_rate(), s.count);
+  fmt::print("{}: EPE3D {:.4f} m  ACC(0.05) {:.2f}%  ACC(0.1) {:.2f}%  Outliers {:.2f}%  ({} points)\n", label, s.epe(),
+             100 * s.acc_strict_rate(), 100 * s.acc_relaxed_rate(), 100 * s.outlier_rate(), s.count);
 }
 
 infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOptions& global) {
@@ -142,12 +144,24 @@ struct PairJob {
   std::function<core::FramePair()> read;
   std::string flow_path;
   std::string picture_path;
+  std::string name;  // on the viewer's timeline
 };
+
+// The viewer of --view: the prediction (and the ground truth when known) of every pair, ground left out as for
+// the network.
+void write_view(const std::string& path, const std::vector<viz::ViewerFrame>& frames, const viz::ViewerAssets& assets) {
+  viz::ViewerOptions o;
+  o.title = "sceneflow infer: " + (frames.size() == 1 ? frames.front().name : fmt::format("{} pairs", frames.size()));
+  viz::write_viewer_html(path, frames, o, assets);
+}
 
 // Folder of pair files or driving log: every pair, its outputs, then one line of time per pair and peak memory,
 // and the metrics over the pairs with ground truth.
 void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const GlobalOptions& global,
-                 const infer::InferenceOptions& options, const infer::RefineOptions& refine) {
+                 const infer::InferenceOptions& options, const infer::RefineOptions& refine, const std::string& view) {
+  std::optional<viz::ViewerAssets> assets;
+  if (!view.empty()) assets = viewer_assets();
+  std::vector<viz::ViewerFrame> frames;
   metrics::FlowErrorSums total;
   bool labeled = false;
   std::int64_t points = 0;
@@ -158,6 +172,7 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
     const infer::FlowPrediction p = predict(model, pair, options, refine);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
     if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
+    if (assets) frames.push_back(viewer_frame(jobs[i].name, pair, {{"prediction", p.flow}}, options.ground));
     if (pair.flow) {
       labeled = true;
       total.add(score(pair, p));
@@ -171,6 +186,10 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
   fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair, peak memory {:.2f} GB\n", jobs.size(),
              static_cast<double>(points) / pairs, seconds / pairs, static_cast<double>(peak_memory_bytes()) / 1e9);
   if (labeled) print_metrics(fmt::format("{} pairs", jobs.size()), total);
+  if (assets) {
+    write_view(view, frames, *assets);
+    fmt::print("wrote {}\n", view);
+  }
 }
 
 // The pairs of consecutive sweeps of every log: <sweep name>.npy / .png under --out / --render (a subfolder per
@@ -185,7 +204,8 @@ std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs
     for (std::int64_t i = 0; i < l.log.num_pairs(); ++i) {
       const std::string& name = l.log.sweeps()[static_cast<std::size_t>(i)].name;
       jobs.push_back({[&log = l.log, i] { return log.pair(i); }, out.empty() ? "" : (out / (name + ".npy")).string(),
-                      pictures.empty() ? "" : (pictures / (name + ".png")).string()});
+                      pictures.empty() ? "" : (pictures / (name + ".png")).string(),
+                      l.name.empty() ? name : l.name + "/" + name});
     }
   }
   return jobs;
@@ -208,7 +228,7 @@ std::vector<PairJob> pair_file_jobs(const std::string& folder, const InferArgs& 
     const std::string stem = fs::path(file).stem().string();
     jobs.push_back({[file, read] { return io::read_pair(file, read); },
                     a.output.empty() ? "" : (fs::path(a.output) / (stem + ".npy")).string(),
-                    a.render.empty() ? "" : (fs::path(a.render) / (stem + ".png")).string()});
+                    a.render.empty() ? "" : (fs::path(a.render) / (stem + ".png")).string(), stem});
   }
   return jobs;
 }
@@ -223,9 +243,13 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
   }
+  if (!a.view.empty() && !ends_with(a.view, ".html")) {
+    throw CLI::ValidationError("--view", "the viewer is an .html file, got '" + a.view + "'");
+  }
   if (a.model.empty()) {
     if (options.ego.source == registration::EgoMotion::kNone) {
-      throw CLI::ValidationError("--model", "give a model, or --ego-motion icp|poses for the rigid flow without a network");
+      throw CLI::ValidationError("--model",
+                                 "give a model, or --ego-motion icp|poses for the rigid flow without a network");
     }
     if (infer::uses_test_time(refine.method)) {
       throw CLI::ValidationError("--refine", to_string(refine.method) + " fine-tunes the network: it needs --model");
@@ -241,9 +265,9 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (batch) {
     // A driving log, or a folder of pair files: one output per pair in --out (a folder).
     if (auto logs = open_logs(a.inputs[0], a.format, a.scene, read)) {
-      infer_pairs(log_jobs(*logs, a), model, global, options, refine);
+      infer_pairs(log_jobs(*logs, a), model, global, options, refine, a.view);
     } else {
-      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine);
+      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine, a.view);
     }
     return;
   }
@@ -261,10 +285,12 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.gt.empty()) {
     pair.flow = io::points_from_array(io::read_npy(a.gt), a.gt, "flow");
     if (pair.flow->rows() != pair.pos1.rows()) {
-      throw core::FileError(a.gt, fmt::format("has {} flow rows but the first frame has {} points",
-                                              pair.flow->rows(), pair.pos1.rows()));
+      throw core::FileError(
+          a.gt, fmt::format("has {} flow rows but the first frame has {} points", pair.flow->rows(), pair.pos1.rows()));
     }
   }
+  std::optional<viz::ViewerAssets> assets;
+  if (!a.view.empty()) assets = viewer_assets();  // a missing three.js fails before the network runs
   const auto start = std::chrono::steady_clock::now();
   const infer::FlowPrediction p = predict(model, pair, options, refine);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -281,6 +307,11 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.render.empty()) {
     render_prediction(a.render, pair, p, options);
     fmt::print("wrote {}\n", a.render);
+  }
+  if (assets) {
+    const std::string name = fs::path(a.inputs[0]).stem().string();
+    write_view(a.view, {viewer_frame(name, pair, {{"prediction", p.flow}}, options.ground)}, *assets);
+    fmt::print("wrote {}\n", a.view);
   }
   if (pair.flow) print_metrics("metrics", score(pair, p));
 }
@@ -350,6 +381,9 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--render", a->render,
                   "Also draw frame t (red), frame t+1 (green) and frame t moved by the prediction (blue), as "
                   "`sceneflow render` does: a .png file (a folder in batch mode)");
+  cmd->add_option("--view", a->view,
+                  "Also write an interactive 3D viewer of the prediction (and the ground truth when known), as "
+                  "`sceneflow view` does: one .html file (in batch mode, a timeline of every pair)");
   cmd->callback([a, &global] { run_infer(*a, global); });
 }
 

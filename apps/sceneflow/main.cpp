@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   cli::add_convert_command(app, global);
   cli::add_infer_command(app, global);
   cli::add_render_command(app, global);
+  cli::add_view_command(app, global);
   cli::add_reproduce_command(app, global);
   cli::add_simulate_command(app, global);
   cli::add_train_command(app, global);
