@@ -27,3 +27,5 @@ endif()
 if(SCENEFLOW_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+include(SceneflowInstall)

@@ -39,7 +39,10 @@ endif()
 add_library(sceneflow_ops INTERFACE)
 add_library(sceneflow::ops ALIAS sceneflow_ops)
 if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
-  target_link_libraries(sceneflow_ops INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,sceneflow_ops_archive>")
+  # Spelled out per interface: an installed export does not rename the target inside $<LINK_LIBRARY:...>.
+  target_link_libraries(sceneflow_ops INTERFACE
+    "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,sceneflow_ops_archive>>"
+    "$<INSTALL_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,sceneflow::ops_archive>>")
 else()
   # Older CMake has no WHOLE_ARCHIVE feature; this is the GNU ld / lld spelling of the same thing.
   target_link_libraries(sceneflow_ops INTERFACE -Wl,--whole-archive sceneflow_ops_archive -Wl,--no-whole-archive)
