@@ -9,8 +9,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <random>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 
 #include "nn/small_model.hpp"
@@ -18,10 +19,10 @@
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
-#include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
+#include "sceneflow/nn/model_file.hpp"
 
 namespace sceneflow {
 namespace {
@@ -164,8 +165,8 @@ TEST(Cli, ReproduceRejectsABadProfileBeforeAnyWork) {
           "/out");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("profile.nuscenes_crop_fov_deg"), std::string::npos) << r.output;
-  r = run("reproduce --profile " + profile + " --set protocol=interpolate --pretrained " + dir +
-          "/missing.pt --out " + dir + "/out2");
+  r = run("reproduce --profile " + profile + " --set protocol=interpolate --pretrained " + dir + "/missing.pt --out " +
+          dir + "/out2");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("missing.pt"), std::string::npos) << r.output;
 }
@@ -184,8 +185,8 @@ TEST(Cli, ReproduceContinuesAStageKilledAfterItsLastCheckpoint) {
       "num_points": 128, "batch_size": 2, "protocol": "interpolate", "nuscenes_crop_fov_deg": 90,
       "steps": {"nuscenes": 2, "kitti": 2}, "val_every": 0, "render_scenes": 0})";
   }
-  const std::string command = "reproduce --profile " + dir + "/p.json --pretrained " + dir + "/pre.pt --out " + dir +
-                              "/out";
+  const std::string command =
+      "reproduce --profile " + dir + "/p.json --pretrained " + dir + "/pre.pt --out " + dir + "/out";
   CliRun r = run(command);
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string stage = dir + "/out/runs/kitti-sup-s1";
@@ -205,8 +206,8 @@ TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   nn::FlowNet3D model(test::small_options());
   nn::save_model(model, dir + "/model.pt");
   io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 4));
-  const CliRun r = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --protocol chunks-all -o " +
-                       dir + "/flow.npy");
+  const CliRun r = run("infer -m " + dir + "/model.pt " + dir +
+                       "/scene.npz --num-points 128 --protocol chunks-all -o " + dir + "/flow.npy");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("EPE3D"), std::string::npos);
   const io::NpyArray flow = io::read_npy(dir + "/flow.npy");
@@ -231,9 +232,11 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
   (*pair.ego_motion)(0, 3) = 0.5;  // the flow of labeled_pair: a 0.5 m translation in x
   io::write_kitti_sceneflow(dir + "/data/test/000000.npz", pair);
   io::write_kitti_sceneflow(dir + "/data/train/000000.npz", labeled_pair(200, 8));
-  const CliRun r = run("eval " + dir + "/data/test -m " + dir + "/model.pt --num-points 128 --protocol patches "
+  const CliRun r = run("eval " + dir + "/data/test -m " + dir +
+                       "/model.pt --num-points 128 --protocol patches "
                        "--ego-motion none --ego-motion poses --ego-motion icp --baseline mean-flow "
-                       "--baseline oracle-translation --baseline oracle-rigid --json " + dir + "/eval.json");
+                       "--baseline oracle-translation --baseline oracle-rigid --json " +
+                       dir + "/eval.json");
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* name : {"[ego poses]", "[ego icp]", "mean flow of data/train", "oracle translation (labels)",
                            "oracle rigid (labels)"}) {
@@ -248,7 +251,8 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
   EXPECT_NE(bad.output.find("--ego-motion"), std::string::npos) << bad.output;
   // A pair without poses under `poses` is one line naming the problem, not a crash.
   io::write_kitti_sceneflow(dir + "/data/test/000000.npz", labeled_pair(300, 7));
-  const CliRun no_poses = run("infer -m " + dir + "/model.pt " + dir + "/data/test/000000.npz --num-points 128 "
+  const CliRun no_poses = run("infer -m " + dir + "/model.pt " + dir +
+                              "/data/test/000000.npz --num-points 128 "
                               "--ego-motion poses");
   EXPECT_EQ(no_poses.code, 1) << no_poses.output;
   EXPECT_NE(no_poses.output.find("poses"), std::string::npos) << no_poses.output;
@@ -320,8 +324,8 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   core::FramePair pair = labeled_pair(3000, 9);
   pair.labels["class"].assign(3000, 7);
   io::write_kitti_sceneflow(dir + "/data/000000.npz", pair);
-  const CliRun r = run("eval " + dir + "/data --baseline zero --refine none --refine clusters --json " + dir +
-                       "/eval.json");
+  const CliRun r =
+      run("eval " + dir + "/data --baseline zero --refine none --refine clusters --json " + dir + "/eval.json");
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(dir + "/eval.json");
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -343,8 +347,10 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--refine"), std::string::npos) << bad.output;
   // Either ICP metric, for the ego motion and for the clusters; the run records which.
-  const CliRun plane = run("eval " + dir + "/data --baseline zero --refine clusters --cluster-icp-metric "
-                           "point-to-plane --icp-metric point-to-point --json " + dir + "/plane.json");
+  const CliRun plane = run("eval " + dir +
+                           "/data --baseline zero --refine clusters --cluster-icp-metric "
+                           "point-to-plane --icp-metric point-to-point --json " +
+                           dir + "/plane.json");
   ASSERT_EQ(plane.code, 0) << plane.output;
   std::ifstream plane_in(dir + "/plane.json");
   const nlohmann::json p = nlohmann::json::parse(plane_in);
@@ -357,7 +363,8 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   }
   nn::FlowNet3D model(test::small_options());
   nn::save_model(model, dir + "/model.pt");
-  const CliRun infer = run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --num-points 128 --refine clusters");
+  const CliRun infer =
+      run("infer -m " + dir + "/model.pt " + dir + "/data/000000.npz --num-points 128 --refine clusters");
   EXPECT_EQ(infer.code, 0) << infer.output;
   EXPECT_NE(infer.output.find("metrics: EPE3D"), std::string::npos) << infer.output;
 
@@ -365,8 +372,10 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const CliRun no_model = run("eval " + dir + "/data --baseline zero --refine tto");
   EXPECT_EQ(no_model.code, 2) << no_model.output;
   EXPECT_NE(no_model.output.find("--model"), std::string::npos) << no_model.output;
-  const CliRun tto = run("eval " + dir + "/data -m " + dir + "/model.pt --num-points 128 --baseline zero --refine none "
-                         "--refine tto+clusters --tto-steps 2 --json " + dir + "/tto.json");
+  const CliRun tto = run("eval " + dir + "/data -m " + dir +
+                         "/model.pt --num-points 128 --baseline zero --refine none "
+                         "--refine tto+clusters --tto-steps 2 --json " +
+                         dir + "/tto.json");
   ASSERT_EQ(tto.code, 0) << tto.output;
   std::ifstream tto_in(dir + "/tto.json");
   const nlohmann::json t = nlohmann::json::parse(tto_in);
@@ -400,8 +409,8 @@ TEST(Cli, InferRendersThePredictionAsPng) {
   nn::FlowNet3D model(test::small_options());
   nn::save_model(model, dir + "/model.pt");
   io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(300, 6));
-  const CliRun r = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --ground labels --render " +
-                       dir + "/pair.png");
+  const CliRun r = run("infer -m " + dir + "/model.pt " + dir +
+                       "/scene.npz --num-points 128 --ground labels --render " + dir + "/pair.png");
   ASSERT_EQ(r.code, 0) << r.output;
   std::FILE* f = std::fopen((dir + "/pair.png").c_str(), "rb");
   ASSERT_NE(f, nullptr);
@@ -419,8 +428,8 @@ TEST(Cli, InferRendersThePredictionAsPng) {
   EXPECT_GT(be32(16), 0u);
   EXPECT_GT(be32(20), be32(16));
 
-  const CliRun bad = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --render " + dir +
-                         "/pair.jpg");
+  const CliRun bad =
+      run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 --render " + dir + "/pair.jpg");
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--render"), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/pair.jpg"));
@@ -508,6 +517,87 @@ TEST(Cli, UnrecognisedFoldersAndMisplacedLogOptionsAreOneLineErrors) {
   r = run("infer " + dir + "/scene.npz --ego-motion icp --refine tto");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("needs --model"), std::string::npos) << r.output;
+}
+
+// `view` needs three.js (scripts/setup.sh's npm ci); without it the command's one-line error says so.
+bool viewer_missing(const CliRun& r) { return r.code == 1 && r.output.find("three.js") != std::string::npos; }
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(Cli, ViewWritesOneSelfContainedPageForAPairAndItsFlow) {
+  const std::string dir = temp_dir("view_pair");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(200, 5));
+  io::write_npy(dir + "/flow.npy", io::array_from_points(core::Points::Constant(200, 3, 0.4f)));
+  const CliRun r = run("view " + dir + "/scene.npz --flow " + dir + "/flow.npy -o " + dir + "/view.html --arrows 50");
+  if (viewer_missing(r)) GTEST_SKIP() << r.output;
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 pairs, 400 points"), std::string::npos) << r.output;
+  const std::string page = read_text(dir + "/view.html");
+  EXPECT_NE(page.find("\"name\":\"prediction\""), std::string::npos);
+  EXPECT_NE(page.find("\"groundTruth\":{"), std::string::npos);
+  EXPECT_NE(page.find("\"arrowCount\":50"), std::string::npos);
+  EXPECT_NE(page.find("data-specifier=\"three/addons/controls/OrbitControls.js\""), std::string::npos);
+  EXPECT_EQ(page.find("src=\"http"), std::string::npos);  // nothing fetched
+}
+
+TEST(Cli, ViewOfAFolderPairsEachFileWithItsInferOutput) {
+  const std::string dir = temp_dir("view_folder");
+  std::filesystem::create_directories(dir + "/pairs");
+  io::write_kitti_sceneflow(dir + "/pairs/a.npz", labeled_pair(100, 6));
+  io::write_kitti_sceneflow(dir + "/pairs/b.npz", labeled_pair(120, 7));
+  CliRun r = run("infer " + dir + "/pairs --ego-motion icp -o " + dir + "/flows");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("view " + dir + "/pairs --flow " + dir + "/flows -o " + dir + "/view.html --ground labels");
+  if (viewer_missing(r)) GTEST_SKIP() << r.output;
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 pairs"), std::string::npos) << r.output;
+  const std::string page = read_text(dir + "/view.html");
+  EXPECT_NE(page.find("\"name\":\"a\""), std::string::npos);
+  EXPECT_NE(page.find("\"name\":\"b\""), std::string::npos);
+  EXPECT_NE(page.find("\"n1\":75"), std::string::npos);  // a quarter of the points is ground
+  std::filesystem::remove(dir + "/flows/b.npy");
+  r = run("view " + dir + "/pairs --flow " + dir + "/flows -o " + dir + "/view2.html");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(dir + "/flows/b.npy"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/view2.html"));
+}
+
+TEST(Cli, ViewRejectsAFlowOfTheWrongLengthOrWithNaNNamingTheFile) {
+  const std::string dir = temp_dir("view_errors");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(50, 8));
+  io::write_npy(dir + "/short.npy", io::array_from_points(core::Points::Zero(49, 3)));
+  core::Points nan = core::Points::Zero(50, 3);
+  nan(7, 1) = std::numeric_limits<float>::quiet_NaN();
+  io::write_npy(dir + "/nan.npy", io::array_from_points(nan));
+  CliRun r = run("view " + dir + "/scene.npz --flow " + dir + "/short.npy -o " + dir + "/v.html");
+  if (viewer_missing(r)) GTEST_SKIP() << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(dir + "/short.npy"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("49 flow rows"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  r = run("view " + dir + "/scene.npz --flow " + dir + "/nan.npy -o " + dir + "/v.html");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(dir + "/nan.npy: flow row 7 is not finite"), std::string::npos) << r.output;
+  r = run("view " + dir + "/scene.npz -o " + dir + "/v.png");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/v.html"));
+}
+
+TEST(Cli, InferViewWritesTheViewerOfThePrediction) {
+  const std::string dir = temp_dir("infer_view");
+  io::write_kitti_sceneflow(dir + "/scene.npz", labeled_pair(80, 9));
+  const CliRun r = run("infer " + dir + "/scene.npz --ego-motion icp --view " + dir + "/scene.html");
+  if (viewer_missing(r)) GTEST_SKIP() << r.output;
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string page = read_text(dir + "/scene.html");
+  EXPECT_NE(page.find("\"name\":\"prediction\""), std::string::npos);
+  EXPECT_NE(page.find("\"n1\":80"), std::string::npos);
+  EXPECT_EQ(run("infer " + dir + "/scene.npz --ego-motion icp --view " + dir + "/scene.png").code, 2);
 }
 
 }  // namespace
