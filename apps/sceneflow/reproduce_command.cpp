@@ -1,9 +1,8 @@
 // `sceneflow reproduce`: the paper's experiments on the built-in simulated
 // data, from data generation to the report.
 
-#include <fmt/core.h>
-
 #include <ATen/Parallel.h>
+#include <fmt/core.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +15,7 @@
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/report/reproduce.hpp"
+#include "viewer_support.hpp"
 
 namespace sceneflow::cli {
 
@@ -56,7 +56,8 @@ void update_readme(const std::string& readme, const nlohmann::json& report, cons
   const auto t0 = md.find("| Training"), t1 = md.find("\n\n", t0);
   std::string block = "\n" + (t0 == std::string::npos ? std::string() : md.substr(t0, t1 - t0)) + "\n";
   const auto sentence_end = md.find("\n\n", t1 + 2);
-  if (t1 != std::string::npos && sentence_end != std::string::npos) block += "\n" + md.substr(t1 + 2, sentence_end - t1 - 2) + "\n";
+  if (t1 != std::string::npos && sentence_end != std::string::npos)
+    block += "\n" + md.substr(t1 + 2, sentence_end - t1 - 2) + "\n";
   const auto renders = report.value("renders", nlohmann::json::array());
   if (!renders.empty()) {
     const fs::path image = fs::path("docs") / "images" / "quick_render.png";
@@ -102,6 +103,7 @@ void add_reproduce_command(CLI::App& app, const GlobalOptions& global) {
     o.device = checked_device(global);
     o.commit = a->commit;
     o.threads = at::get_num_threads();
+    o.viewer_folders = viewer_asset_folders();
     const bool show = !global.quiet;
     o.log = [show](const std::string& line) {
       if (show) fmt::print(stderr, "reproduce: {}\n", line);

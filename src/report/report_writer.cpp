@@ -25,6 +25,7 @@
 #include "sceneflow/report/analysis.hpp"
 #include "sceneflow/viz/plot.hpp"
 #include "sceneflow/viz/render.hpp"
+#include "sceneflow/viz/viewer.hpp"
 
 namespace sceneflow::report {
 
@@ -527,6 +528,7 @@ json write_report(const ReportInputs& in) {
 
   // Qualitative renders: ours (self-supervised, no labels) beside the pre-trained baseline.
   std::vector<std::string> renders;
+  std::vector<viz::ViewerFrame> viewer_frames;
   const std::string ours_model =
       (fs::path(out) / "runs" / fmt::format("nus-self+kitti-self-full-s{}", p.seeds.front()) / "model-last.pt").string();
   if (table1 && fs::exists(ours_model)) {
@@ -577,6 +579,27 @@ json write_report(const ReportInputs& in) {
       const std::string f = (fs::path(out) / fmt::format("render_scene{}.png", k)).string();
       viz::write_render_png(panels, f, 2);
       renders.push_back(f);
+      viz::ViewerFrame frame;
+      frame.name = fs::path(in.test_files[k]).stem().string();
+      frame.pos1 = pos1;
+      frame.pos2 = pos2;
+      frame.predictions = {{"ours", core::select_rows(a.flow, keep)}, {"baseline", core::select_rows(b.flow, keep)}};
+      frame.ground_truth = core::select_rows(*pair.flow, keep);
+      viewer_frames.push_back(std::move(frame));
+    }
+  }
+  // The same scenes in 3D, when the viewer's code (three.js) is at hand.
+  std::string viewer;
+  if (!viewer_frames.empty() && !in.options.viewer_folders.empty()) {
+    try {
+      const viz::ViewerAssets assets = viz::find_viewer_assets(in.options.viewer_folders);
+      viewer = (fs::path(out) / "viewer.html").string();
+      viz::ViewerOptions o;
+      o.title = "sceneflow reproduce " + p.name + ": test scenes";
+      viz::write_viewer_html(viewer, viewer_frames, o, assets);
+    } catch (const core::Error& e) {
+      viewer.clear();
+      if (in.options.log) in.options.log(std::string("no 3D viewer in the report: ") + e.what());
     }
   }
   for (const auto& f : figures) md << "![" << fs::path(f).stem().string() << "](" << relative(f, out) << ")\n\n";
@@ -584,6 +607,11 @@ json write_report(const ReportInputs& in) {
     md << "## Qualitative results\n\nFrame t (red), frame t+1 (green), frame t moved by the predicted flow (blue: ours, "
           "self-supervised nuScenes-like + KITTI-like; purple: the pre-trained baseline), ground removed.\n\n";
     for (const auto& f : renders) md << "![" << fs::path(f).stem().string() << "](" << relative(f, out) << ")\n\n";
+    if (!viewer.empty()) {
+      md << "The same scenes in 3D, with the ground truth and either model's flow, per-point error and arrows: ["
+         << relative(viewer, out) << "](" << relative(viewer, out) << ") (one self-contained file; open it in a "
+         << "browser).\n\n";
+    }
   }
 
   // Provenance.
@@ -610,6 +638,7 @@ json write_report(const ReportInputs& in) {
   report["stages"] = in.stages;
   report["figures"] = figures;
   report["renders"] = renders;
+  if (!viewer.empty()) report["viewer"] = viewer;
   report["eval"] = in.eval;
   report["provenance"] = {{"version", core::version()}, {"commit", in.options.commit}, {"libtorch", TORCH_VERSION},
                           {"threads", in.options.threads}, {"device", in.options.device}, {"seeds", p.seeds},

@@ -199,6 +199,16 @@ TEST(Cli, ReproduceContinuesAStageKilledAfterItsLastCheckpoint) {
   r = run(command);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(io::read_file_bytes(stage + "/model-last.pt"), before);
+  // A rerun with a rendered test scene rewrites only the report: its render, and its viewer where three.js is.
+  r = run(command + " --set render_scenes=1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir + "/out/report.md");
+  const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("render_scene0.png"), std::string::npos);
+  if (r.output.find("no 3D viewer in the report") == std::string::npos) {
+    EXPECT_NE(report.find("[viewer.html](viewer.html)"), std::string::npos) << report;
+    EXPECT_TRUE(std::filesystem::exists(dir + "/out/viewer.html"));
+  }
 }
 
 TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {

@@ -13,6 +13,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace sceneflow::report {
 
@@ -26,6 +27,9 @@ struct ReproduceOptions {
   std::string device = "cpu";
   std::string commit;  ///< recorded in the report's provenance
   int threads = 0;
+  /// Folders searched for the viewer's code (viz::find_viewer_assets): with them the report also links
+  /// OUT/viewer.html, the rendered test scenes in 3D; empty, or none holding the code, leaves it out (with a log line).
+  std::vector<std::string> viewer_folders;
   /// One line per stage event (the CLI prints it).
   std::function<void(const std::string& line)> log;
   /// Training records as they are written (for progress displays).
