@@ -4,13 +4,20 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
-const api = { ready: false, firstFrameMs: null, errors: [] };
+const api = { ready: false, firstFrameMs: null, moduleStartMs: performance.now(), pairLoadedMs: null };
 window.sceneflowViewer = api;
 
 const COLOURS = { t: [220, 30, 30], t1: [20, 170, 40], warped: [0, 90, 255], arrows: [240, 200, 40] };
 
+function base64Bytes(text) {
+  const binary = atob(text);
+  const bytes = new Uint8Array(binary.length);
+  for (let i = 0; i < binary.length; ++i) bytes[i] = binary.charCodeAt(i);
+  return bytes;
+}
+
 function decode(array, count) {
-  const bytes = Uint8Array.from(atob(array.data), (c) => c.charCodeAt(0));
+  const bytes = base64Bytes(array.data);
   const q = new Int16Array(bytes.buffer, 0, count * 3);
   const out = new Float32Array(count * 3);
   for (let i = 0; i < count; ++i) {
@@ -389,5 +396,6 @@ api.nearestScreenPoint = () => {
 };
 
 loadFrame(0);
+api.pairLoadedMs = performance.now();
 frameCamera();
 requestRender();

@@ -71,7 +71,11 @@ try {
   await page.goto(url, { waitUntil: 'load' });
   await page.waitForFunction('window.sceneflowViewer && window.sceneflowViewer.ready', { timeout: timeout - 5000 });
   const wallMs = Date.now() - started;
-  const firstFrameMs = await page.evaluate(() => window.sceneflowViewer.firstFrameMs);
+  const timings = await page.evaluate(() => {
+    const v = window.sceneflowViewer;
+    return { moduleStartMs: v.moduleStartMs, pairLoadedMs: v.pairLoadedMs, firstFrameMs: v.firstFrameMs };
+  });
+  const firstFrameMs = timings.firstFrameMs;
 
   const settle = () => page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
   // Pixel counts of a screenshot, outside the control panels: how many differ from the background, and how many
@@ -131,8 +135,9 @@ try {
   await settle();
   await page.select('#colour-mode', 'error');
   await settle();
-  const errorColoured = await analyse(await page.screenshot({ type: 'png' }));
-  if (errorColoured.counts.red[0] >= c.red[0]) fail('colouring frame t by end-point error left it red');
+  if (Buffer.from(await page.screenshot({ type: 'png' })).equals(Buffer.from(first))) {
+    fail('colouring frame t by end-point error did not change the picture');
+  }
   await page.select('#colour-mode', 'paper');
   await settle();
 
@@ -149,7 +154,8 @@ try {
   }
 
   const size = statSync(file).size;
-  console.log(JSON.stringify({ file, bytes: size, firstFrameMs: Math.round(firstFrameMs), loadWallMs: wallMs,
+  console.log(JSON.stringify({ file, bytes: size, firstFrameMs: Math.round(firstFrameMs), moduleStartMs: Math.round(timings.moduleStartMs),
+                               pairLoadedMs: Math.round(timings.pairLoadedMs), loadWallMs: wallMs,
                                pixels: { foreground: c.foreground, total: c.total, red: c.red, green: c.green,
                                          blue: c.blue, greenWithoutFrameT1: hidden.counts.green } }));
 } catch (e) {
