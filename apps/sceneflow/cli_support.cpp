@@ -125,6 +125,14 @@ void add_icp_metric_option(CLI::App* cmd, std::string& metric) {
       ->capture_default_str();
 }
 
+void add_ground_options(CLI::App* cmd, std::string& ground, float& height_threshold, const std::string& help) {
+  cmd->add_option("--ground", ground, help + ": none, height, ransac or labels")
+      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
+      ->capture_default_str();
+  cmd->add_option("--height-threshold", height_threshold, "Ground height (m, sensor frame) for --ground height")
+      ->capture_default_str();
+}
+
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
   infer::TestTimeOptions& tto = refine.tto;
   cmd->add_option("--tto-steps", tto.steps, "Adam steps of --refine tto on each pair")

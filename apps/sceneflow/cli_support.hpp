@@ -38,6 +38,10 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);
 
+/// --ground none|height|ransac|labels (`help` says what is done with the ground) and --height-threshold, as
+/// infer, convert, render and view take them (eval adds `auto`).
+void add_ground_options(CLI::App* cmd, std::string& ground, float& height_threshold, const std::string& help);
+
 /// --icp-metric point-to-plane|point-to-point: what ICP (the baseline and --ego-motion icp) minimises.
 void add_icp_metric_option(CLI::App* cmd, std::string& metric);
 

@@ -185,11 +185,7 @@ void add_convert_command(CLI::App& app, const GlobalOptions& global) {
                   "Output file; its extension picks the format. A pair written to .npz stays a pair; "
                   "to any other format, frame 1 is written with flow_x/y/z fields when labeled")
       ->required();
-  cmd->add_option("--ground", o->ground, "Ground removal: none, height, ransac or labels")
-      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
-      ->capture_default_str();
-  cmd->add_option("--height-threshold", o->height_threshold, "Ground height in the sensor frame (m) for --ground height")
-      ->capture_default_str();
+  add_ground_options(cmd, o->ground, o->height_threshold, "Ground removal");
   cmd->add_option("--range", o->range, "Keep points with horizontal range in [MIN,MAX] m")
       ->expected(2)
       ->delimiter(',');

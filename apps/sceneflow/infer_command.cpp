@@ -351,11 +351,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--batch-size", a->batch_size, "Windows per forward pass (chunk protocols)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--ground", a->ground, "Remove ground before inference: none, height, ransac or labels")
-      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
-      ->capture_default_str();
-  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m, sensor frame) for --ground height")
-      ->capture_default_str();
+  add_ground_options(cmd, a->ground, a->height_threshold, "Remove ground before inference");
   cmd->add_option("--ground-flow", a->ground_flow,
                   "Flow given to removed ground points: rigid (motion fitted to the rest) or zero")
       ->check(CLI::IsMember({"rigid", "zero"}))

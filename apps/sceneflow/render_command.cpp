@@ -78,11 +78,7 @@ void add_render_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--model,-m", a->model, "Draw this model's prediction")->check(CLI::ExistingFile);
   cmd->add_option("--flow", a->flow, "Draw this flow ([N1,3] .npy, e.g. from `sceneflow infer -o`)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--ground", a->ground, "Leave out ground: none, height, ransac or labels")
-      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
-      ->capture_default_str();
-  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")
-      ->capture_default_str();
+  add_ground_options(cmd, a->ground, a->height_threshold, "Leave out ground");
   cmd->add_option("--num-points", a->num_points, "Points per frame the model sees")->check(CLI::PositiveNumber);
   cmd->add_option("--protocol", a->protocol, "Inference protocol for --model: interpolate, chunks-all")
       ->check(CLI::IsMember({"interpolate", "chunks-all"}))

@@ -182,11 +182,7 @@ void add_view_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--error-scale", a->error_scale, "End-point error (m) drawn fully red in the error colouring")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--ground", a->ground, "Leave out ground: none, height, ransac or labels")
-      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
-      ->capture_default_str();
-  cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")
-      ->capture_default_str();
+  add_ground_options(cmd, a->ground, a->height_threshold, "Leave out ground");
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points of the pairs instead of rejecting them");
   cmd->callback([a] {
     if (a->output.size() < 5 || a->output.substr(a->output.size() - 5) != ".html") {
