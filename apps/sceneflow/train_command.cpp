@@ -1,9 +1,14 @@
 // `sceneflow train`: supervised or self-supervised training of FlowNet3D from a JSON config, with --set
-// overrides, --init (start from a pre-trained model), --resume, periodic validation and checkpoints.
+// overrides, --init (start from a pre-trained model), --resume, periodic validation and checkpoints, on one
+// process or data-parallel over several (--nproc, or the torch.distributed environment on several machines).
 
 #include <fmt/core.h>
 
+#include <chrono>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -13,6 +18,7 @@
 #include "sceneflow/core/json_config.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/train/checkpoint.hpp"
+#include "sceneflow/train/distributed.hpp"
 #include "sceneflow/train/trainer.hpp"
 
 namespace sceneflow::cli {
@@ -26,7 +32,37 @@ struct TrainArgs {
   std::string init;
   bool resume = false;
   std::int64_t stop_at = 0;
+  int nproc = 1;
+  std::string rendezvous;
+  std::string bn_stats = "global";
+  std::string backend = "gloo";
+  double timeout_s = 600;
 };
+
+// This program's arguments as it was started (argv[1..]), for the ranks that --nproc starts.
+std::vector<std::string> own_arguments() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> args;
+  std::size_t start = 0;
+  while (start < all.size()) {
+    const std::size_t end = all.find('\0', start);
+    args.push_back(all.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  if (args.empty()) throw core::Error("cannot read this program's command line from /proc/self/cmdline");
+  args.erase(args.begin());
+  return args;
+}
+
+std::string checkpoint_hint(const std::string& out) {
+  const std::string checkpoint = (std::filesystem::path(out) / "checkpoint.pt").string();
+  std::error_code ec;
+  return std::filesystem::exists(checkpoint, ec)
+             ? fmt::format("; the last checkpoint {} is intact: continue with --resume", checkpoint)
+             : "; no checkpoint was written yet";
+}
 
 std::string number(const nlohmann::json& record, const char* key, const char* format = "{:.5f}") {
   const auto it = record.find(key);
@@ -73,6 +109,34 @@ void run_train(const TrainArgs& a, const GlobalOptions& global) {
     throw CLI::ValidationError("config", "a config file is required (or --resume to continue a run)");
   }
   core::apply_overrides(config, a.overrides);
+  if (a.bn_stats != "global" && a.bn_stats != "local") {
+    throw CLI::ValidationError("--bn-stats", "must be global or local, got '" + a.bn_stats + "'");
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.timeout_s * 1000));
+  // --nproc N: this process becomes the launcher of N ranks (this program again, with RANK etc. set).
+  if (a.nproc > 1 && std::getenv("SCENEFLOW_LAUNCHER_STORE") == nullptr) {
+    if (std::getenv("WORLD_SIZE") != nullptr) {
+      throw CLI::ValidationError("--nproc", "starts its own processes; drop it when WORLD_SIZE/RANK are set");
+    }
+    train::check_batch_splits(train::train_config_from_json(config), a.nproc);
+    try {
+      train::run_local_ranks(a.nproc, "/proc/self/exe", own_arguments(), timeout);
+    } catch (const core::Error& e) {
+      throw core::Error(fmt::format("data-parallel training with {} processes stopped: {}{}", a.nproc, e.what(),
+                                    checkpoint_hint(a.out)));
+    }
+    return;
+  }
+  train::DistributedOptions distributed = train::distributed_options_from_environment(a.rendezvous);
+  if (a.nproc > 1 && distributed.world_size != a.nproc) {
+    throw CLI::ValidationError("--nproc", fmt::format("says {} processes but WORLD_SIZE is {}", a.nproc,
+                                                      distributed.world_size));
+  }
+  distributed.timeout = timeout;
+  distributed.backend = a.backend;
+  std::shared_ptr<train::Communicator> communicator;
+  if (distributed.world_size > 1) communicator = train::Communicator::connect(distributed);
+  const bool root = distributed.rank == 0;
   nn::configure_allocator();
 
   train::TrainRunOptions options;
@@ -81,8 +145,16 @@ void run_train(const TrainArgs& a, const GlobalOptions& global) {
   options.resume = a.resume;
   options.stop_at_step = a.stop_at;
   options.device = checked_device(global);
-  if (!global.quiet) options.on_record = print_record;
+  options.communicator = communicator;
+  options.sync_batch_norm = a.bn_stats == "global";
+  if (!global.quiet && root) options.on_record = print_record;
+  if (root && communicator && !options.sync_batch_norm) {
+    fmt::print(stderr, "note: --bn-stats local: each of the {} processes normalises with its own shard's batch-norm "
+                       "statistics, so the result differs from one process with the same global batch\n",
+               distributed.world_size);
+  }
   const train::TrainSummary s = train::run_training(config, options);
+  if (!root) return;
 
   const std::string dir = a.out;
   if (s.last_step < s.first_step) {
@@ -112,6 +184,20 @@ void add_train_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--resume", a->resume, "Continue the run in --out from its checkpoint, exactly where it stopped");
   cmd->add_option("--stop-at", a->stop_at, "Stop after this step (with a checkpoint), e.g. to split a long run")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--nproc", a->nproc,
+                  "Data-parallel training with this many processes on this machine (each gets a shard of every "
+                  "global batch; use --threads to set each one's threads)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--rendezvous", a->rendezvous,
+                  "HOST:PORT of rank 0 for training across machines (instead of MASTER_ADDR/MASTER_PORT; every "
+                  "process also needs WORLD_SIZE and RANK)");
+  cmd->add_option("--bn-stats", a->bn_stats,
+                  "Batch-norm statistics across processes: global (synchronised, the global batch's; default) or "
+                  "local (each process's own shard: changes the result)");
+  cmd->add_option("--backend", a->backend, "Collective backend: gloo (CPU; default) or nccl (CUDA builds)");
+  cmd->add_option("--dist-timeout", a->timeout_s,
+                  "Seconds a process waits for the others (rendezvous, every collective) before the run stops")
       ->check(CLI::PositiveNumber);
   cmd->callback([a, &global] { run_train(*a, global); });
 }

@@ -7,7 +7,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
+
+#include "sceneflow/nn/batch_norm_sync.hpp"
 
 namespace sceneflow::nn::detail {
 namespace {
@@ -93,45 +96,84 @@ std::vector<double> column_sums(std::int64_t rows, std::int64_t c, std::int64_t 
   return total;
 }
 
+// Per-channel batch mean and biased variance of x [R,C] in one pass over data shifted by the first row (the
+// "shifted data" algorithm), so that E[d²] - E[d]² does not cancel when |mean| >> std; block partials in T,
+// totals in double. With a synchroniser they are the moments of the rows of every process, combined as in
+// Chan et al.'s parallel algorithm (a sum of counts and means, then of the centred second moments), and
+// `rows` becomes the global row count.
 template <typename T>
-void forward_kernel(const at::Tensor& x, const at::Tensor& gamma, const at::Tensor& beta, at::Tensor& y,
-                    at::Tensor& mean_out, at::Tensor& invstd_out, at::Tensor& var_out, at::Tensor& scale_out,
-                    at::Tensor& shift_out, double eps, bool relu) {
-  const std::int64_t rows = x.size(0), c = x.size(1);
-  const T* px = x.data_ptr<T>();
-  // One pass over x for both moments, on data shifted by the first row (the "shifted data" algorithm), so
-  // that E[d²] - E[d]² does not cancel when |mean| >> std; block partials in T, totals in double.
+void batch_moments(const T* px, std::int64_t& rows, std::int64_t c, BatchNormSync* sync, std::vector<double>& mean,
+                   std::vector<double>& var) {
   std::vector<T> shift_by(px, px + c);
   const std::vector<double> sums = column_sums<T>(rows, c, 2, [&](std::int64_t r, T* acc) {
     add_shifted_moments(px + r * c, shift_by.data(), acc, acc + c, c);
   });
-  std::vector<T> mean(c);
-  std::vector<double> variance(c);
+  mean.assign(static_cast<std::size_t>(c), 0.0);
+  var.assign(static_cast<std::size_t>(c), 0.0);
+  const auto n = static_cast<double>(rows);
   for (std::int64_t ch = 0; ch < c; ++ch) {
-    const double d_mean = sums[ch] / static_cast<double>(rows);
-    mean[ch] = static_cast<T>(static_cast<double>(shift_by[ch]) + d_mean);
-    variance[ch] = std::max(0.0, sums[c + ch] / static_cast<double>(rows) - d_mean * d_mean);
+    const double d_mean = sums[ch] / n;
+    mean[ch] = static_cast<double>(shift_by[ch]) + d_mean;
+    var[ch] = std::max(0.0, sums[c + ch] / n - d_mean * d_mean);
   }
-  const T* g = gamma.data_ptr<T>();
-  const T* b = beta.data_ptr<T>();
+  if (sync == nullptr) return;
+  std::vector<double> first(static_cast<std::size_t>(c + 1));
+  first[0] = n;
+  for (std::int64_t ch = 0; ch < c; ++ch) first[ch + 1] = mean[ch] * n;
+  sync->sum(first);
+  const double total = first[0];
+  std::vector<double> centred(static_cast<std::size_t>(c));
+  for (std::int64_t ch = 0; ch < c; ++ch) {
+    const double global_mean = first[ch + 1] / total;
+    const double d = mean[ch] - global_mean;
+    centred[ch] = var[ch] * n + n * d * d;  // Σ (x - global mean)² over this process's rows
+    mean[ch] = global_mean;
+  }
+  sync->sum(centred);
+  for (std::int64_t ch = 0; ch < c; ++ch) var[ch] = std::max(0.0, centred[ch] / total);
+  rows = static_cast<std::int64_t>(std::llround(total));
+}
+
+// Batch statistics of x [R,C] (see batch_moments; `rows` becomes the global count with a synchroniser) and the
+// affine map they give.
+template <typename T>
+void batch_statistics(const T* px, std::int64_t& rows, std::int64_t c, const T* gamma, const T* beta, double eps,
+                      BatchNormSync* sync, T* mean_out, T* invstd_out, T* var_out, T* scale, T* shift) {
+  std::vector<double> mean, var;
+  batch_moments(px, rows, c, sync, mean, var);
+  for (std::int64_t ch = 0; ch < c; ++ch) {
+    const T invstd = static_cast<T>(1.0 / std::sqrt(var[ch] + eps));
+    mean_out[ch] = static_cast<T>(mean[ch]);
+    invstd_out[ch] = invstd;
+    var_out[ch] = static_cast<T>(var[ch]);
+    scale[ch] = gamma[ch] * invstd;
+    shift[ch] = beta[ch] - mean_out[ch] * scale[ch];
+  }
+}
+
+template <typename T>
+void forward_kernel(const at::Tensor& x, const at::Tensor& gamma, const at::Tensor& beta, at::Tensor& y,
+                    at::Tensor& mean_out, at::Tensor& invstd_out, at::Tensor& var_out, at::Tensor& scale_out,
+                    at::Tensor& shift_out, double eps, bool relu, BatchNormSync* sync, std::int64_t& total_rows) {
+  const std::int64_t rows = x.size(0), c = x.size(1);
+  const T* px = x.data_ptr<T>();
   T* scale = scale_out.data_ptr<T>();
   T* shift = shift_out.data_ptr<T>();
-  T* pm = mean_out.data_ptr<T>();
-  T* pi = invstd_out.data_ptr<T>();
-  T* pv = var_out.data_ptr<T>();
-  for (std::int64_t ch = 0; ch < c; ++ch) {
-    const double var = variance[ch];
-    pv[ch] = static_cast<T>(var);
-    const T invstd = static_cast<T>(1.0 / std::sqrt(var + eps));
-    pm[ch] = mean[ch];
-    pi[ch] = invstd;
-    scale[ch] = g[ch] * invstd;
-    shift[ch] = b[ch] - mean[ch] * scale[ch];
-  }
+  total_rows = rows;
+  batch_statistics<T>(px, total_rows, c, gamma.data_ptr<T>(), beta.data_ptr<T>(), eps, sync, mean_out.data_ptr<T>(),
+                      invstd_out.data_ptr<T>(), var_out.data_ptr<T>(), scale, shift);
   T* py = y.data_ptr<T>();
   at::parallel_for(0, rows, kRowsPerTask, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t r = begin; r < end; ++r) affine_row(px + r * c, scale, shift, py + r * c, c, relu);
   });
+}
+
+// The sums of a backward pass that the input gradient needs: with a synchroniser, those of every process
+// (divided by the global row count); the parameter gradients keep this process's own sums.
+std::vector<double> global_sums(const std::vector<double>& local, BatchNormSync* sync) {
+  std::vector<double> out = local;
+  if (sync != nullptr) sync->sum(out);
+  return out;
 }
 
 // With g' = g·[y > 0] (or g without ReLU) and x̂ = (x - mean)·invstd:
@@ -139,7 +181,8 @@ void forward_kernel(const at::Tensor& x, const at::Tensor& gamma, const at::Tens
 template <typename T>
 void backward_kernel(const at::Tensor& grad, const at::Tensor& x, const at::Tensor& gamma, const at::Tensor& mean_t,
                      const at::Tensor& invstd_t, const at::Tensor& scale_t, const at::Tensor& shift_t, bool relu,
-                     at::Tensor& dx, at::Tensor& dgamma, at::Tensor& dbeta) {
+                     BatchNormSync* sync, std::int64_t total_rows, at::Tensor& dx, at::Tensor& dgamma,
+                     at::Tensor& dbeta) {
   const std::int64_t rows = x.size(0), c = x.size(1);
   const T* pg = grad.data_ptr<T>();
   const T* px = x.data_ptr<T>();
@@ -150,6 +193,8 @@ void backward_kernel(const at::Tensor& grad, const at::Tensor& x, const at::Tens
   const std::vector<double> sums = column_sums<T>(rows, c, 2, [&](std::int64_t r, T* acc) {
     backward_sums_row(pg + r * c, px + r * c, scale, shift, mean, acc, acc + c, c, relu);
   });
+  const std::vector<double> all = global_sums(sums, sync);
+  const auto n = static_cast<double>(total_rows);
   T* pdg = dgamma.data_ptr<T>();
   T* pdb = dbeta.data_ptr<T>();
   std::vector<T> a(c), k(c), m(c);
@@ -159,8 +204,8 @@ void backward_kernel(const at::Tensor& grad, const at::Tensor& x, const at::Tens
     pdb[ch] = static_cast<T>(sg);
     pdg[ch] = static_cast<T>(sgx);
     a[ch] = pgam[ch] * invstd[ch];
-    m[ch] = static_cast<T>(sg / static_cast<double>(rows));
-    k[ch] = static_cast<T>(sgx / static_cast<double>(rows)) * invstd[ch];  // applied to (x - mean)
+    m[ch] = static_cast<T>(all[ch] / n);
+    k[ch] = static_cast<T>(all[c + ch] * static_cast<double>(invstd[ch]) / n) * invstd[ch];  // applied to (x - mean)
   }
   T* pdx = dx.data_ptr<T>();
   at::parallel_for(0, rows, kRowsPerTask, [&](std::int64_t begin, std::int64_t end) {
@@ -169,27 +214,6 @@ void backward_kernel(const at::Tensor& grad, const at::Tensor& x, const at::Tens
                       relu);
     }
   });
-}
-
-// Batch statistics of x [R,C] (one pass, shifted data) and the affine map they give.
-template <typename T>
-void batch_statistics(const T* px, std::int64_t rows, std::int64_t c, const T* gamma, const T* beta, double eps,
-                      T* mean_out, T* invstd_out, T* var_out, T* scale, T* shift) {
-  std::vector<T> shift_by(px, px + c);
-  const std::vector<double> sums = column_sums<T>(rows, c, 2, [&](std::int64_t r, T* acc) {
-    add_shifted_moments(px + r * c, shift_by.data(), acc, acc + c, c);
-  });
-  for (std::int64_t ch = 0; ch < c; ++ch) {
-    const double d_mean = sums[ch] / static_cast<double>(rows);
-    const double mean = static_cast<double>(shift_by[ch]) + d_mean;
-    const double var = std::max(0.0, sums[c + ch] / static_cast<double>(rows) - d_mean * d_mean);
-    const T invstd = static_cast<T>(1.0 / std::sqrt(var + eps));
-    mean_out[ch] = static_cast<T>(mean);
-    invstd_out[ch] = invstd;
-    var_out[ch] = static_cast<T>(var);
-    scale[ch] = gamma[ch] * invstd;
-    shift[ch] = beta[ch] - mean_out[ch] * scale[ch];
-  }
 }
 
 template <typename T>
@@ -231,18 +255,30 @@ void pooled_dx_row(const T* __restrict__ gp, const std::int32_t* __restrict__ ar
   }
 }
 
+// The synchroniser a forward pass used and its global row count, for its backward pass.
+void save_sync(torch::autograd::AutogradContext* ctx, BatchNormSync* sync, std::int64_t total_rows) {
+  ctx->saved_data["sync"] = static_cast<std::int64_t>(reinterpret_cast<std::intptr_t>(sync));
+  ctx->saved_data["rows"] = total_rows;
+}
+
+BatchNormSync* saved_sync(torch::autograd::AutogradContext* ctx) {
+  return reinterpret_cast<BatchNormSync*>(static_cast<std::intptr_t>(ctx->saved_data["sync"].toInt()));
+}
+
 class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& x, const at::Tensor& gamma,
-                            const at::Tensor& beta, at::Tensor mean, at::Tensor invstd, at::Tensor var, double eps,
-                            std::int64_t k) {
+                            const at::Tensor& beta, at::Tensor mean, at::Tensor invstd, at::Tensor var,
+                            at::Tensor count, double eps, std::int64_t k) {
     const std::int64_t rows = x.size(0), c = x.size(1), groups = rows / k;
+    BatchNormSync* sync = current_batch_norm_sync();
+    std::int64_t total_rows = rows;
     at::Tensor pooled = at::empty({groups, c}, x.options());
     at::Tensor arg = at::empty({groups, c}, x.options().dtype(at::kInt));
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "batch_norm_max_pool", [&] {
       std::vector<scalar_t> scale(c), shift(c);
       const scalar_t* px = x.data_ptr<scalar_t>();
-      batch_statistics<scalar_t>(px, rows, c, gamma.data_ptr<scalar_t>(), beta.data_ptr<scalar_t>(), eps,
+      batch_statistics<scalar_t>(px, total_rows, c, gamma.data_ptr<scalar_t>(), beta.data_ptr<scalar_t>(), eps, sync,
                                  mean.data_ptr<scalar_t>(), invstd.data_ptr<scalar_t>(), var.data_ptr<scalar_t>(),
                                  scale.data(), shift.data());
       scalar_t* pp = pooled.data_ptr<scalar_t>();
@@ -254,8 +290,10 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
         }
       });
     });
+    count.fill_(total_rows);
     ctx->save_for_backward({x, gamma, mean, invstd, arg});
     ctx->saved_data["k"] = k;
+    save_sync(ctx, sync, total_rows);
     return pooled;
   }
 
@@ -268,6 +306,8 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
     const std::int64_t k = ctx->saved_data["k"].toInt();
     const at::Tensor gp = grads[0].contiguous();
     const std::int64_t rows = x.size(0), c = x.size(1), groups = rows / k;
+    BatchNormSync* sync = saved_sync(ctx);
+    const auto n = static_cast<double>(ctx->saved_data["rows"].toInt());
     at::Tensor dx = at::empty_like(x), dgamma = at::empty_like(gamma), dbeta = at::empty_like(gamma);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "batch_norm_max_pool_backward", [&] {
       using T = scalar_t;
@@ -280,6 +320,7 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
       const std::vector<double> sums = column_sums<T>(groups, c, 2, [&](std::int64_t g, T* acc) {
         pooled_sums_row(pg + g * c, pa + g * c, px + g * k * c, mean, acc, acc + c, c);
       });
+      const std::vector<double> all = global_sums(sums, sync);
       std::vector<T> a(c), m(c), kk(c);
       const T* pgam = gamma.data_ptr<T>();
       T* pdg = dgamma.data_ptr<T>();
@@ -289,8 +330,8 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
         pdb[ch] = static_cast<T>(sg);
         pdg[ch] = static_cast<T>(sgx);
         a[ch] = pgam[ch] * invstd[ch];
-        m[ch] = static_cast<T>(sg / static_cast<double>(rows));
-        kk[ch] = static_cast<T>(sgx / static_cast<double>(rows)) * invstd[ch];
+        m[ch] = static_cast<T>(all[ch] / n);
+        kk[ch] = static_cast<T>(all[c + ch] * static_cast<double>(invstd[ch]) / n) * invstd[ch];
       }
       T* pdx = dx.data_ptr<T>();
       const std::int64_t grain = std::max<std::int64_t>(1, kRowsPerTask / k);
@@ -304,7 +345,7 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
         }
       });
     });
-    return {dx, dgamma, dbeta, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
+    return {dx, dgamma, dbeta, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -312,14 +353,18 @@ class BatchNormRelu : public torch::autograd::Function<BatchNormRelu> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& x, const at::Tensor& gamma,
                             const at::Tensor& beta, at::Tensor mean, at::Tensor invstd, at::Tensor var,
-                            double eps, bool relu) {
+                            at::Tensor count, double eps, bool relu) {
+    BatchNormSync* sync = current_batch_norm_sync();
+    std::int64_t total_rows = x.size(0);
     at::Tensor y = at::empty_like(x);
     at::Tensor scale = at::empty_like(mean), shift = at::empty_like(mean);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "batch_norm_relu", [&] {
-      forward_kernel<scalar_t>(x, gamma, beta, y, mean, invstd, var, scale, shift, eps, relu);
+      forward_kernel<scalar_t>(x, gamma, beta, y, mean, invstd, var, scale, shift, eps, relu, sync, total_rows);
     });
+    count.fill_(total_rows);
     ctx->save_for_backward({x, gamma, mean, invstd, scale, shift});
     ctx->saved_data["relu"] = relu;
+    save_sync(ctx, sync, total_rows);
     return y;
   }
 
@@ -332,9 +377,10 @@ class BatchNormRelu : public torch::autograd::Function<BatchNormRelu> {
     const at::Tensor grad = grads[0].contiguous();
     at::Tensor dx = at::empty_like(x), dgamma = at::empty_like(gamma), dbeta = at::empty_like(gamma);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "batch_norm_relu_backward", [&] {
-      backward_kernel<scalar_t>(grad, x, gamma, saved[2], saved[3], saved[4], saved[5], relu, dx, dgamma, dbeta);
+      backward_kernel<scalar_t>(grad, x, gamma, saved[2], saved[3], saved[4], saved[5], relu, saved_sync(ctx),
+                                ctx->saved_data["rows"].toInt(), dx, dgamma, dbeta);
     });
-    return {dx, dgamma, dbeta, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
+    return {dx, dgamma, dbeta, at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -355,13 +401,13 @@ at::Tensor batch_norm_relu(const at::Tensor& x, const at::Tensor& gamma, const a
               "batch_norm_relu: x must be [R>=2,", gamma.size(0), "] (batch norm needs more than one value per "
               "channel), got ", x.sizes());
   const at::Tensor input = x.contiguous();
-  const std::int64_t rows = input.size(0);
   at::Tensor mean = at::empty({input.size(1)}, input.options());
   at::Tensor invstd = at::empty({input.size(1)}, input.options());
   at::Tensor var = at::empty({input.size(1)}, input.options());
+  at::Tensor count = at::empty({1}, input.options().dtype(at::kLong));
   at::Tensor y =
-      BatchNormRelu::apply(input, gamma.contiguous(), beta.contiguous(), mean, invstd, var, eps, relu);
-  update_running(running_mean, running_var, mean, var, momentum, rows);
+      BatchNormRelu::apply(input, gamma.contiguous(), beta.contiguous(), mean, invstd, var, count, eps, relu);
+  update_running(running_mean, running_var, mean, var, momentum, count.item<std::int64_t>());
   return y;
 }
 
@@ -374,10 +420,23 @@ at::Tensor batch_norm_max_pool(const at::Tensor& x, const at::Tensor& gamma, con
   const std::int64_t c = input.size(1);
   at::Tensor mean = at::empty({c}, input.options()), invstd = at::empty({c}, input.options());
   at::Tensor var = at::empty({c}, input.options());
+  at::Tensor count = at::empty({1}, input.options().dtype(at::kLong));
   at::Tensor pooled =
-      BatchNormMaxPool::apply(input, gamma.contiguous(), beta.contiguous(), mean, invstd, var, eps, k);
-  update_running(running_mean, running_var, mean, var, momentum, input.size(0));
+      BatchNormMaxPool::apply(input, gamma.contiguous(), beta.contiguous(), mean, invstd, var, count, eps, k);
+  update_running(running_mean, running_var, mean, var, momentum, count.item<std::int64_t>());
   return pooled;
 }
 
 }  // namespace sceneflow::nn::detail
+
+namespace sceneflow::nn {
+
+namespace {
+thread_local BatchNormSync* current_sync = nullptr;
+}  // namespace
+
+BatchNormSyncScope::BatchNormSyncScope(BatchNormSync* sync) : previous_(current_sync) { current_sync = sync; }
+BatchNormSyncScope::~BatchNormSyncScope() { current_sync = previous_; }
+BatchNormSync* current_batch_norm_sync() { return current_sync; }
+
+}  // namespace sceneflow::nn

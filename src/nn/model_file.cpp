@@ -72,11 +72,15 @@ void save_model(const FlowNet3D& model, const std::string& path) {
   archive.write("version", c10::IValue(static_cast<std::int64_t>(kModelFormatVersion)));
   archive.write("options", c10::IValue(flownet3d_options_to_json(model->options()).dump()));
   torch::serialize::OutputArchive state;
+  // Always float32 on the CPU, whatever the model was trained in.
+  const auto stored = [](const at::Tensor& t) {
+    return t.is_floating_point() ? t.detach().to(at::kCPU, at::kFloat) : t.detach().cpu();
+  };
   for (const auto& item : model->named_parameters(/*recurse=*/true)) {
-    state.write(item.key(), item.value().detach().cpu(), /*is_buffer=*/false);
+    state.write(item.key(), stored(item.value()), /*is_buffer=*/false);
   }
   for (const auto& item : model->named_buffers(/*recurse=*/true)) {
-    state.write(item.key(), item.value().detach().cpu(), /*is_buffer=*/true);
+    state.write(item.key(), stored(item.value()), /*is_buffer=*/true);
   }
   archive.write("state", state);
   std::vector<std::uint8_t> bytes;

@@ -8,6 +8,7 @@
 #include "batch_norm_relu.hpp"
 #include "neighbour_max_pool.hpp"
 #include "point_linear.hpp"
+#include "sceneflow/nn/batch_norm_sync.hpp"
 #include "sceneflow/core/error.hpp"
 
 namespace sceneflow::nn {
@@ -31,6 +32,19 @@ SharedMlpImpl::SharedMlpImpl(SharedMlpOptions options) : options_(std::move(opti
     in = out;
   }
   reset_parameters(at::detail::getDefaultCPUGenerator());
+  train(is_training());
+}
+
+void SharedMlpImpl::train(bool on) {
+  torch::nn::Module::train(on);
+  // Training-mode batch norm removes every per-channel constant, so the loss does not depend on the bias of the
+  // linear map before it: its gradient is zero. What backward computes for it is float32 rounding noise of the
+  // batch-norm backward pass (Σ over all rows of terms that cancel), as large as 1e-2 here, which Adam, dividing
+  // by its own magnitude, turns into steps of ±lr whose sign changes with the thread count or the number of
+  // processes. So that bias is not trained in this mode (it keeps counting in eval mode, with the running mean).
+  if (options_.batch_norm()) {
+    for (auto& b : biases_) b.requires_grad_(!on);
+  }
 }
 
 void SharedMlpImpl::reset_parameters(at::Generator generator) {
@@ -67,6 +81,9 @@ at::Tensor SharedMlpImpl::finish_layer(std::size_t i, const at::Tensor& z, bool 
       return detail::batch_norm_relu(z, gammas_[i], betas_[i], means_[i], vars_[i], options_.bn_momentum(),
                                      options_.bn_eps(), relu);
     }
+    TORCH_CHECK(current_batch_norm_sync() == nullptr,
+                "synchronised batch norm runs on CPU tensors only; train with per-process batch-norm statistics "
+                "(--bn-stats local) on ", z.device());
     out = at::batch_norm(z, gammas_[i], betas_[i], means_[i], vars_[i], /*training=*/true,
                          options_.bn_momentum(), options_.bn_eps(), /*cudnn_enabled=*/true);
     return relu ? at::relu_(out) : out;

@@ -8,6 +8,7 @@ add_library(sceneflow_train
   step_losses.cpp
   validation.cpp
   checkpoint.cpp
+  distributed.cpp
   trainer.cpp
 )
 add_library(sceneflow::train ALIAS sceneflow_train)

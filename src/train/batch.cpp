@@ -174,6 +174,29 @@ std::vector<SlotPlan> validation_plan(std::int64_t index, std::int64_t batch_siz
   return plan;
 }
 
+BatchShard shard_of(const std::vector<SlotPlan>& plan, const PairDataset& dataset, std::int64_t begin,
+                    std::int64_t end) {
+  const auto size = static_cast<std::int64_t>(plan.size());
+  if (begin < 0 || end > size || begin >= end) {
+    throw core::Error("batch shard [" + std::to_string(begin) + ", " + std::to_string(end) +
+                      ") outside a batch of " + std::to_string(size));
+  }
+  BatchShard shard;
+  std::int64_t labeled = 0, local_labeled = 0;
+  for (std::int64_t s = 0; s < size; ++s) {
+    const bool l = dataset.entry(plan[static_cast<std::size_t>(s)].item).labeled;
+    labeled += l;
+    if (s >= begin && s < end) {
+      local_labeled += l;
+      shard.slots.push_back(plan[static_cast<std::size_t>(s)]);
+    }
+  }
+  shard.slot_share = static_cast<double>(end - begin) / static_cast<double>(size);
+  shard.labeled_share = labeled > 0 ? static_cast<double>(local_labeled) / static_cast<double>(labeled) : 0.0;
+  shard.global_labeled = labeled > 0;
+  return shard;
+}
+
 struct ExampleSource::Cache {
   std::mutex mutex;
   std::unordered_map<std::int64_t, std::shared_ptr<const core::FramePair>> pairs;
@@ -235,6 +258,7 @@ Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step)
       flows[static_cast<std::size_t>(s)] = std::move(example.flow);
     }
   }
+  batch.global_labeled = any_labeled;
   if (any_labeled) {
     batch.flow = at::zeros({b, n, 3}, at::kFloat);
     for (std::int64_t s = 0; s < b; ++s) {

@@ -7,10 +7,13 @@
 namespace sceneflow::train {
 
 BatchLoader::BatchLoader(const ExampleSource& source, const ObjectiveConfig& objective, std::int64_t batch_size,
-                         std::uint64_t seed, std::int64_t first_step, std::int64_t last_step, std::int64_t workers)
+                         std::uint64_t seed, std::int64_t first_step, std::int64_t last_step, std::int64_t workers,
+                         std::int64_t slot_begin, std::int64_t slot_end)
     : source_(source),
       objective_(objective),
       batch_size_(batch_size),
+      slot_begin_(slot_begin),
+      slot_end_(slot_end < 0 ? batch_size : slot_end),
       seed_(seed),
       last_step_(last_step),
       ahead_(std::max<std::int64_t>(1, workers) + 1),
@@ -40,7 +43,16 @@ void BatchLoader::work() {
     Batch batch;
     std::exception_ptr error;
     try {
-      batch = source_.batch(training_plan(step, batch_size_, source_.dataset(), seed_, objective_), step);
+      const std::vector<SlotPlan> plan = training_plan(step, batch_size_, source_.dataset(), seed_, objective_);
+      if (slot_begin_ == 0 && slot_end_ == batch_size_) {
+        batch = source_.batch(plan, step);
+      } else {
+        const BatchShard shard = shard_of(plan, source_.dataset(), slot_begin_, slot_end_);
+        batch = source_.batch(shard.slots, step);
+        batch.slot_share = shard.slot_share;
+        batch.labeled_share = shard.labeled_share;
+        batch.global_labeled = shard.global_labeled;
+      }
     } catch (...) {
       error = std::current_exception();
     }

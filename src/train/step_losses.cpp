@@ -21,13 +21,21 @@ at::Tensor supervised_term(const ObjectiveConfig& objective, const at::Tensor& f
   return losses::supervised_loss(flow, truth, mask);
 }
 
+// A rank's term of a data-parallel step: its mean scaled by its share of the global batch, so that the ranks'
+// terms sum to the global batch's mean (a single process's share is 1 and leaves the term untouched).
+at::Tensor shared(const at::Tensor& term, double share) {
+  return !term.defined() || share == 1.0 ? term : term * share;
+}
+
 }  // namespace
 
 StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
                           const c10::Device& device, bool evaluate_all_terms) {
-  const at::Tensor pos1 = batch.pos1.to(device);
-  const at::Tensor pos2 = batch.pos2.to(device);
-  const at::Tensor truth = batch.flow.defined() ? batch.flow.to(device) : at::Tensor();
+  // Batches are float32; a model trained in float64 gets them converted.
+  const at::ScalarType dtype = model->parameters().front().scalar_type();
+  const at::Tensor pos1 = batch.pos1.to(device, dtype);
+  const at::Tensor pos2 = batch.pos2.to(device, dtype);
+  const at::Tensor truth = batch.flow.defined() ? batch.flow.to(device, dtype) : at::Tensor();
   // Slots without labels are masked out of Eq. 1 (mixed batches).
   const at::Tensor mask = batch.labeled.defined()
                               ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
@@ -39,7 +47,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   if (objective.type == ObjectiveType::kSupervised) {
     if (!truth.defined()) throw core::Error("supervised objective: the batch has no ground-truth flow");
     out.flow = g(pos1, pos2);
-    out.supervised = supervised_term(objective, out.flow, truth, mask);
+    out.supervised = shared(supervised_term(objective, out.flow, truth, mask), batch.labeled_share);
     out.total = out.supervised;
     if (evaluate_all_terms) {
       losses::SelfSupervisedLossOptions report = objective.self_supervised;
@@ -55,11 +63,11 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   options.evaluate_all_terms = evaluate_all_terms;
   const losses::SelfSupervisedLoss ss = losses::self_supervised_loss(g, pos1, pos2, options);
   out.flow = ss.forward_flow;
-  out.nn = ss.nn;
-  out.cycle = ss.cycle;
-  out.total = ss.total;
+  out.nn = shared(ss.nn, batch.slot_share);
+  out.cycle = shared(ss.cycle, batch.slot_share);
+  out.total = shared(ss.total, batch.slot_share);
   if (truth.defined() && (objective.type == ObjectiveType::kMixed || evaluate_all_terms)) {
-    out.supervised = supervised_term(objective, out.flow, truth, mask);
+    out.supervised = shared(supervised_term(objective, out.flow, truth, mask), batch.labeled_share);
     if (objective.type == ObjectiveType::kMixed) {
       out.total = out.total + out.supervised * objective.w_supervised;
     } else {

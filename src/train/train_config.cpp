@@ -292,6 +292,12 @@ TrainConfig train_config_from_json(const json& j) {
   TrainConfig c;
   JsonReader r(j, "");
   r.read("seed", c.seed);
+  if (const json* p = r.get("precision")) {
+    if (!p->is_string() || (*p != "float32" && *p != "float64")) {
+      throw core::ConfigError("precision", "must be \"float32\" or \"float64\", got " + p->dump());
+    }
+    c.precision = *p == "float64" ? Precision::kFloat64 : Precision::kFloat32;
+  }
   const json* data = r.get("data");
   if (!data) throw core::ConfigError("data", "required: the config has no data section");
   c.data = read_data(*data);
@@ -363,6 +369,8 @@ json train_config_to_json(const TrainConfig& c) {
               {"data", data},          {"objective", objective},
               {"optim", optim},        {"schedule", schedule}};
   if (c.model) out["model"] = nn::flownet3d_options_to_json(*c.model);
+  // Written only when not the default, so that the configs (and stored checkpoints) of float32 runs stay as they were.
+  if (c.precision == Precision::kFloat64) out["precision"] = "float64";
   return out;
 }
 

@@ -13,12 +13,14 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <tuple>
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/train/batch_loader.hpp"
 #include "sceneflow/train/checkpoint.hpp"
+#include "sceneflow/train/distributed.hpp"
 #include "sceneflow/train/step_losses.hpp"
 #include "sceneflow/train/validation.hpp"
 
@@ -100,6 +102,32 @@ bool parameters_finite(const nn::FlowNet3D& model) {
   return true;
 }
 
+double term_value(const at::Tensor& t) { return t.defined() ? t.item<double>() : 0.0; }
+
+// What every rank of a data-parallel run must agree on before the first step: the effective config, the step
+// and the weights it starts from. Compared with rank 0's, so that a rank given another config or model file
+// stops with a message instead of silently training something else.
+void check_ranks_agree(Communicator& comm, const json& config, const nn::FlowNet3D& model, std::int64_t step) {
+  const std::size_t hash = std::hash<std::string>{}(config.dump());
+  double weights = 0;
+  for (const auto& p : model->parameters()) weights += p.to(at::kDouble).sum().item<double>();
+  std::vector<double> mine = {static_cast<double>(hash >> 32), static_cast<double>(hash & 0xffffffffULL),
+                              static_cast<double>(step), weights};
+  std::vector<double> root = mine;
+  comm.broadcast(root, 0);
+  if (mine[0] != root[0] || mine[1] != root[1]) {
+    throw core::ConfigError("config", fmt::format("rank {} was given another config than rank 0 (every rank must "
+                                                  "get the same config, --set overrides and --init)",
+                                                  comm.rank()));
+  }
+  if (mine[2] != root[2] || mine[3] != root[3]) {
+    throw core::Error(fmt::format("rank {} starts from other weights or another step ({}) than rank 0 ({}); do all "
+                                  "ranks read the same run folder and --init model?",
+                                  comm.rank(), static_cast<std::int64_t>(mine[2]),
+                                  static_cast<std::int64_t>(root[2])));
+  }
+}
+
 std::string format_duration(double seconds) {
   const auto s = static_cast<long>(std::max(0.0, seconds));
   return s >= 3600 ? fmt::format("{}:{:02d}:{:02d}", s / 3600, (s / 60) % 60, s % 60)
@@ -110,12 +138,14 @@ std::string format_duration(double seconds) {
 // that will be run again are not duplicated.
 class RunLog {
  public:
-  RunLog(std::string path, const std::function<void(const json&)>& observer)
-      : path_(std::move(path)), observer_(observer) {}
+  // A disabled log (the ranks other than 0 of a data-parallel run) writes nothing.
+  RunLog(std::string path, const std::function<void(const json&)>& observer, bool enabled)
+      : path_(std::move(path)), observer_(observer), enabled_(enabled) {}
 
   // Returns whether the kept records include the checkpoint record of `step` (a kill between writing the
   // checkpoint and logging it leaves it out).
   bool truncate_after(std::int64_t step) {
+    if (!enabled_) return true;
     std::ifstream in(path_);
     std::string kept, line;
     bool checkpoint_logged = false;
@@ -133,6 +163,7 @@ class RunLog {
   }
 
   void write(const json& record) {
+    if (!enabled_) return;
     if (!out_.is_open()) {
       out_.open(path_, std::ios::app);
       if (!out_) throw core::FileError(path_, "cannot open the log for appending");
@@ -146,6 +177,7 @@ class RunLog {
  private:
   std::string path_;
   const std::function<void(const json&)>& observer_;
+  bool enabled_;
   std::ofstream out_;
 };
 
@@ -203,8 +235,20 @@ void probe_sources(const PairDataset& dataset, const ExampleSource& source) {
 
 }  // namespace
 
+void check_batch_splits(const TrainConfig& config, int processes) {
+  if (processes < 1 || config.schedule.batch_size % processes != 0) {
+    throw core::ConfigError("schedule.batch_size",
+                            fmt::format("the global batch ({}) must be a multiple of the number of processes ({})",
+                                        config.schedule.batch_size, processes));
+  }
+}
+
 TrainSummary run_training(const json& config_in, const TrainRunOptions& options) {
   if (options.out_dir.empty()) throw core::ConfigError("out", "an output run folder is required");
+  Communicator* const comm = options.communicator.get();
+  const int world = comm != nullptr ? comm->size() : 1;
+  const int rank = comm != nullptr ? comm->rank() : 0;
+  const bool root = rank == 0;  // the one rank that writes RUN_DIR
   const fs::path dir(options.out_dir);
   const std::string checkpoint_path = (dir / kCheckpointFile).string();
   std::error_code ec;
@@ -232,6 +276,7 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   if (config_json.is_null()) throw core::ConfigError("config", "no config given");
   TrainConfig config = train_config_from_json(config_json);
   const c10::Device device(options.device);
+  check_batch_splits(config, world);
 
   // 2. The model: from --init, the checkpoint's options, or the config.
   nn::FlowNet3D model{nullptr};
@@ -283,26 +328,29 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   }
 
   // 4. Optimiser and state.
-  model->to(device);
+  model->to(device, config.precision == Precision::kFloat64 ? at::kDouble : at::kFloat);
   model->train();
   torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(config.optim.lr)
                                                    .betas({config.optim.beta1, config.optim.beta2})
                                                    .eps(config.optim.eps)
                                                    .weight_decay(config.optim.weight_decay));
   TrainState state;
-  fs::create_directories(dir, ec);
-  if (ec) throw core::FileError(options.out_dir, "cannot create the run folder: " + ec.message());
-  RunLog log((dir / kLogFile).string(), options.on_record);
+  if (root) {
+    fs::create_directories(dir, ec);
+    if (ec) throw core::FileError(options.out_dir, "cannot create the run folder: " + ec.message());
+  }
+  RunLog log((dir / kLogFile).string(), options.on_record, root);
   if (options.resume) {
     state = load_checkpoint(checkpoint_path, model, adam).state;
     model->to(device);
     if (!log.truncate_after(state.step) && state.step > 0) {
       log.write({{"type", "checkpoint"}, {"step", state.step}, {"path", checkpoint_path}});
     }
-  } else {
+  } else if (root) {
     io::write_file_atomically((dir / kLogFile).string(), {});
   }
-  io::write_file_atomically((dir / kConfigFile).string(), to_bytes(config_json.dump(2) + "\n"));
+  if (root) io::write_file_atomically((dir / kConfigFile).string(), to_bytes(config_json.dump(2) + "\n"));
+  if (comm != nullptr) check_ranks_agree(*comm, config_json, model, state.step);
 
   const std::int64_t total = config.schedule.steps;
   const std::int64_t last = options.stop_at_step > 0 ? std::min(total, options.stop_at_step) : total;
@@ -319,11 +367,13 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
              {"train_pairs", datasets.train.size()},
              {"val_pairs", datasets.val.size()},
              {"best_metric", to_string(best_metric)},
-             {"threads", at::get_num_threads()}});
+             {"threads", at::get_num_threads()},
+             {"processes", world},
+             {"bn_stats", world > 1 && !options.sync_batch_norm ? "per-process" : "global batch"}});
   if (state.step >= last) {
     // A kill between the last checkpoint and its model-last.pt leaves that file stale or missing: write it again
     // from the checkpoint's weights, so that a run resumed at its end always has the model of its checkpoint.
-    nn::save_model(model, (dir / kLastModelFile).string());
+    if (root) nn::save_model(model, (dir / kLastModelFile).string());
     summary.finished = state.step >= total;
     return summary;
   }
@@ -340,14 +390,23 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   };
   const auto save_state = [&](std::int64_t step) {
     if (!parameters_finite(model)) fail(step, "the weights are not finite; nothing was saved");
-    save_checkpoint(checkpoint_path, model, adam, state, config_json);
-    nn::save_model(model, (dir / kLastModelFile).string());
+    if (root) {
+      save_checkpoint(checkpoint_path, model, adam, state, config_json);
+      nn::save_model(model, (dir / kLastModelFile).string());
+    }
     last_checkpoint = step;
     log.write({{"type", "checkpoint"}, {"step", step}, {"path", checkpoint_path}});
   };
 
+  const std::int64_t shard = config.schedule.batch_size / world;
   BatchLoader loader(train_source, config.objective, config.schedule.batch_size, config.seed, state.step + 1, last,
-                     config.data.workers);
+                     config.data.workers, rank * shard, (rank + 1) * shard);
+  // Data parallel: gradients summed over the ranks during backward, batch norm over the global batch.
+  std::unique_ptr<GradientReducer> reducer;
+  if (world > 1) reducer = std::make_unique<GradientReducer>(options.communicator, model->parameters());
+  const nn::BatchNormSyncScope bn_sync(world > 1 && options.sync_batch_norm ? comm : nullptr);
+  const auto sum_over_ranks = [comm](std::vector<double>& v) { comm->sum(v); };
+  CommunicationStats interval_comm;
   const auto started = std::chrono::steady_clock::now();
   auto interval_started = started;
   double interval_wait = 0, interval_prepare = 0;
@@ -364,16 +423,27 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     adam.zero_grad();
     StepLosses losses = compute_losses(model, batch, config.objective, device);
     if (options.loss_hook) options.loss_hook(step, losses.total);
-    const double loss_value = losses.total.item<double>();
+    // The step's loss terms: in a data-parallel run each rank holds its share, and the sum is the global batch's
+    // (so a non-finite term on any rank stops every rank at the same step).
+    std::vector<double> values = {losses.total.item<double>(), term_value(losses.supervised), term_value(losses.nn),
+                                  term_value(losses.cycle)};
+    if (comm != nullptr) comm->sum(values);
+    const double loss_value = values[0];
+    const bool has_supervised = config.objective.type == ObjectiveType::kSupervised ||
+                                (config.objective.type == ObjectiveType::kMixed && batch.global_labeled);
+    const bool has_self_supervised = config.objective.type != ObjectiveType::kSupervised;
+    const std::vector<std::tuple<const char*, bool, double>> terms = {
+        {"supervised", has_supervised, values[1]}, {"nn", has_self_supervised, values[2]},
+        {"cycle", has_self_supervised, values[3]}};
     if (!std::isfinite(loss_value)) {
-      std::string terms;
-      for (const auto& [name, t] :
-           {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn}, std::pair{"cycle", losses.cycle}}) {
-        if (t.defined()) terms += fmt::format("{}{} {}", terms.empty() ? "" : ", ", name, t.item<double>());
+      std::string text;
+      for (const auto& [name, present, value] : terms) {
+        if (present) text += fmt::format("{}{} {}", text.empty() ? "" : ", ", name, value);
       }
-      fail(step, fmt::format("the loss is {}{}", loss_value, terms.empty() ? "" : " (" + terms + ")"));
+      fail(step, fmt::format("the loss is {}{}", loss_value, text.empty() ? "" : " (" + text + ")"));
     }
     losses.total.backward();
+    if (reducer) reducer->finish();
     double grad_sq = 0;
     for (const auto& p : model->parameters()) {
       if (p.grad().defined()) grad_sq += p.grad().to(at::kDouble).pow(2).sum().item<double>();
@@ -397,9 +467,8 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     };
     accumulate("loss", loss_value);
     accumulate("grad_norm", grad_norm);
-    for (const auto& [name, t] :
-         {std::pair{"supervised", losses.supervised}, std::pair{"nn", losses.nn}, std::pair{"cycle", losses.cycle}}) {
-      if (t.defined()) accumulate(name, t.item<double>());  // e.g. no labeled pair in a mixed batch
+    for (const auto& [name, present, value] : terms) {
+      if (present) accumulate(name, value);  // e.g. no labeled pair in a mixed batch
     }
     ++state.interval_steps;
 
@@ -426,6 +495,14 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       record["flipped"] = interval_flipped;
       record["eta_s"] = per_step * static_cast<double>(total - step);
       record["eta"] = format_duration(per_step * static_cast<double>(total - step));
+      if (comm != nullptr) {
+        // All-reduce volume (gradients, batch-norm statistics, loss terms) and time blocked on it, per step.
+        const CommunicationStats& now_comm = comm->stats();
+        record["allreduce_mb"] = static_cast<double>(now_comm.bytes - interval_comm.bytes) / 1e6 / local_steps;
+        record["allreduce_count"] = static_cast<double>(now_comm.all_reduces - interval_comm.all_reduces) / local_steps;
+        record["allreduce_wait_s"] = (now_comm.wait_seconds - interval_comm.wait_seconds) / local_steps;
+        interval_comm = now_comm;
+      }
       log.write(record);
       state.interval_sums.clear();
       state.interval_counts.clear();
@@ -439,15 +516,18 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       fail(step, "the weights became non-finite after the update (learning rate too high?)");
 
     if (val_source && config.schedule.val_every > 0 && (step % config.schedule.val_every == 0 || step == total)) {
-      const ValidationResult v = validate(model, *val_source, config.objective, config.schedule.batch_size,
-                                          config.data.val_scenes, config.seed, device);
+      const ValidationResult v =
+          comm != nullptr ? validate(model, *val_source, config.objective, config.schedule.batch_size,
+                                     config.data.val_scenes, config.seed, device, rank, world, sum_over_ranks)
+                          : validate(model, *val_source, config.objective, config.schedule.batch_size,
+                                     config.data.val_scenes, config.seed, device);
       const double value = v.value(best_metric);
       const bool best = std::isfinite(value) && (state.best_step == 0 || value < state.best_value);
       if (best) {
         state.best_step = step;
         state.best_value = value;
         if (!parameters_finite(model)) fail(step, "the weights are not finite; nothing was saved");
-        nn::save_model(model, (dir / kBestModelFile).string());
+        if (root) nn::save_model(model, (dir / kBestModelFile).string());
       }
       json record = v.to_json();
       record["type"] = "val";

@@ -3,6 +3,8 @@
 #include <ATen/ATen.h>
 #include <torch/csrc/autograd/grad_mode.h>
 
+#include <cmath>
+
 #include "sceneflow/train/step_losses.hpp"
 
 namespace sceneflow::train {
@@ -42,7 +44,8 @@ BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objecti
 }
 
 ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
-                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device) {
+                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device,
+                          std::int64_t shard, std::int64_t shards, const std::function<void(std::vector<double>&)>& sum) {
   const std::int64_t size = source.dataset().size();
   const std::int64_t n = count <= 0 ? size : std::min(count, size);
   const bool was_training = model->is_training();
@@ -50,7 +53,7 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
   at::NoGradGuard no_grad;
   ValidationResult r;
   double loss_sum = 0, nn_sum = 0, cycle_sum = 0, supervised_sum = 0;
-  for (std::int64_t index = 0; index * batch_size < n; ++index) {
+  for (std::int64_t index = shard; index * batch_size < n; index += shards) {
     const Batch batch = source.batch(validation_plan(index, batch_size, n, seed), index);
     const StepLosses l = compute_losses(model, batch, objective, device, /*evaluate_all_terms=*/true);
     const auto b = static_cast<double>(batch.pos1.size(0));
@@ -70,6 +73,31 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
       }
       r.labeled_pairs += labeled;
       supervised_sum += value_of(l.supervised) * static_cast<double>(labeled);
+    }
+  }
+  if (sum) {
+    std::vector<double> v = {static_cast<double>(r.pairs), static_cast<double>(r.labeled_pairs), loss_sum, nn_sum,
+                             cycle_sum, supervised_sum};
+    for (metrics::FlowErrorSums* e : {&r.errors, &r.zero_errors}) {
+      v.insert(v.end(), {static_cast<double>(e->count), e->epe_sum, static_cast<double>(e->acc_strict),
+                         static_cast<double>(e->acc_relaxed), static_cast<double>(e->outliers)});
+    }
+    sum(v);
+    const auto count_at = [&v](std::size_t i) { return static_cast<std::int64_t>(std::llround(v[i])); };
+    r.pairs = count_at(0);
+    r.labeled_pairs = count_at(1);
+    loss_sum = v[2];
+    nn_sum = v[3];
+    cycle_sum = v[4];
+    supervised_sum = v[5];
+    std::size_t i = 6;
+    for (metrics::FlowErrorSums* e : {&r.errors, &r.zero_errors}) {
+      e->count = count_at(i);
+      e->epe_sum = v[i + 1];
+      e->acc_strict = count_at(i + 2);
+      e->acc_relaxed = count_at(i + 3);
+      e->outliers = count_at(i + 4);
+      i += 5;
     }
   }
   if (r.pairs > 0) {

@@ -610,5 +610,97 @@ TEST(Cli, InferViewWritesTheViewerOfThePrediction) {
   EXPECT_EQ(run("infer " + dir + "/scene.npz --ego-motion icp --view " + dir + "/scene.png").code, 2);
 }
 
+// Weights and buffers of two model files: the largest absolute difference, and where it is.
+struct WeightDifference {
+  double value = 0;
+  std::string name;
+  double magnitude = 0;  // the largest absolute value of that tensor
+};
+std::ostream& operator<<(std::ostream& out, const WeightDifference& d) {
+  return out << d.value << " (" << d.name << ", whose values reach " << d.magnitude << ")";
+}
+
+WeightDifference max_weight_difference(const std::string& a, const std::string& b) {
+  nn::FlowNet3D ma = nn::load_model(a), mb = nn::load_model(b);
+  WeightDifference worst;
+  const auto note = [&worst](const std::string& name, const at::Tensor& x, const at::Tensor& y) {
+    const double d = (x - y).abs().max().item<double>();
+    if (d >= worst.value) worst = {d, name, x.abs().max().item<double>()};
+  };
+  const auto pa = ma->named_parameters(), pb = mb->named_parameters();
+  for (const auto& item : pa) note(item.key(), item.value(), pb[item.key()]);
+  const auto ba = ma->named_buffers(), bb = mb->named_buffers();
+  for (const auto& item : ba) {
+    if (item.value().is_floating_point()) note(item.key(), item.value(), bb[item.key()]);
+  }
+  return worst;
+}
+
+TEST(Cli, TrainOnTwoProcessesGivesTheWeightsOfOneProcessWithTheSameGlobalBatch) {
+  const std::string dir = temp_dir("nproc");
+  std::filesystem::create_directories(dir + "/data/train");
+  for (int i = 0; i < 6; ++i) {
+    io::write_kitti_sceneflow(dir + "/data/train/00000" + std::to_string(i) + ".npz",
+                              labeled_pair(256, 40 + static_cast<std::uint64_t>(i)));
+  }
+  for (const std::string objective : {"self_supervised", "mixed"}) {
+    SCOPED_TRACE(objective);
+    // In float64: in float32 the rounding differences of summing in another order (~1e-4 of a gradient after the
+    // batch-norm backward passes) flip the sign of Adam's steps for gradients near zero, and the weights drift
+    // apart by ~lr per step (docs/distributed.md has the measurement).
+    const nlohmann::json config = {
+        {"seed", 5},
+        {"precision", "float64"},
+        {"data",
+         {{"train", {{{"path", dir + "/data/train"}, {"kind", "pairs"}, {"labels", objective == "mixed"}}}},
+          {"num_points", 64},
+          {"sampling", "random"},
+          {"ground", "labels"},
+          {"workers", 1},
+          {"val_fraction", 0.34}}},
+        {"model", nn::flownet3d_options_to_json(test::small_options().init_seed(3))},
+        {"objective", {{"type", objective}, {"flip_prob", 0.5}}},
+        {"optim", {{"lr", 1e-3}}},
+        {"schedule", {{"steps", 4}, {"batch_size", 4}, {"log_every", 1}, {"val_every", 2}, {"checkpoint_every", 2}}}};
+    const std::string cfg = dir + "/" + objective + ".json";
+    std::ofstream(cfg) << config.dump(2);
+    const std::string base = dir + "/" + objective;
+    const auto train = [&](const std::string& out, const std::string& extra) {
+      const CliRun r = run("--threads 1 train " + cfg + " --out " + base + "-" + out + " " + extra);
+      EXPECT_EQ(r.code, 0) << r.output;
+      return base + "-" + out + "/model-last.pt";
+    };
+    const std::string one = train("one", "");
+    const std::string two = train("two", "--nproc 2");
+    EXPECT_LE(max_weight_difference(one, two).value, 1e-5) << max_weight_difference(one, two);
+    // Per-process batch-norm statistics change the result, which shows that the statistics are synchronised.
+    const std::string local = train("local", "--nproc 2 --bn-stats local");
+    EXPECT_GT(max_weight_difference(one, local).value, 1e-4);
+    // Started on 2 processes, stopped, resumed on 1: the same run.
+    train("mixed-world", "--nproc 2 --stop-at 2");
+    const CliRun resumed = run("--threads 1 train --out " + base + "-mixed-world --resume");
+    EXPECT_EQ(resumed.code, 0) << resumed.output;
+    const WeightDifference resumed_difference = max_weight_difference(one, base + "-mixed-world/model-last.pt");
+    EXPECT_LE(resumed_difference.value, 1e-5) << resumed_difference;
+    // Rank 0 alone writes the run folder: one log, one start record per launch.
+    std::ifstream log(base + "-two/log.jsonl");
+    int starts = 0;
+    for (std::string line; std::getline(log, line);) {
+      const auto record = nlohmann::json::parse(line);
+      if (record["type"] == "start") {
+        ++starts;
+        EXPECT_EQ(record["processes"], 2);
+      }
+      if (record["type"] == "train") EXPECT_GT(record.value("allreduce_mb", 0.0), 0.0);
+    }
+    EXPECT_EQ(starts, 1);
+  }
+  // A global batch that does not split evenly is refused before any step, naming the key.
+  const CliRun odd = run("--threads 1 train " + dir + "/mixed.json --out " + dir + "/odd --nproc 3");
+  EXPECT_NE(odd.code, 0);
+  EXPECT_NE(odd.output.find("schedule.batch_size"), std::string::npos) << odd.output;
+  EXPECT_EQ(std::count(odd.output.begin(), odd.output.end(), '\n'), 1) << odd.output;
+}
+
 }  // namespace
 }  // namespace sceneflow

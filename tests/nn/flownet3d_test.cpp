@@ -87,25 +87,34 @@ TEST(FlowNet3D, DefaultModelRunsOnTheOriginalInputSize) {
   EXPECT_TRUE(at::isfinite(flow).all().item<bool>());
 }
 
-TEST(FlowNet3D, EveryParameterReceivesAGradient) {
+TEST(FlowNet3D, EveryTrainedParameterReceivesAGradient) {
   nn::FlowNet3D model(test::small_options());
+  model->train();
   const at::Tensor pos1 = test::uniform_cloud(2, 80, 12, at::kFloat, 4.0, 4.0, 1.0);
   const at::Tensor pos2 = pos1 + 0.2;
   const at::Tensor col = test::uniform_features(2, 80, 3, 13, at::kFloat);
   const at::Tensor flow = model->forward(pos1, pos2, col, col);
   (flow - 0.2).pow(2).sum(2).mean().backward();
+  std::int64_t frozen = 0;
   for (const auto& item : model->named_parameters()) {
-    ASSERT_TRUE(item.value().grad().defined()) << item.key();
-    // A bias right before training-mode batch norm has an exactly zero gradient (BN removes the mean).
+    // A bias right before training-mode batch norm is not trained (BN removes it; its gradient is zero), and is
+    // trained again in eval mode.
     const std::string& key = item.key();
-    const bool bias_before_bn = key.find(".conv") != std::string::npos &&
-                                key.size() > 5 && key.compare(key.size() - 5, 5, "_bias") == 0 &&
-                                key.rfind("fc2.", 0) != 0;
-    if (!bias_before_bn) {
-      EXPECT_GT(item.value().grad().abs().sum().item<double>(), 0.0) << key;
+    const bool bias_before_bn = key.find(".conv") != std::string::npos && key.size() > 5 &&
+                                key.compare(key.size() - 5, 5, "_bias") == 0 && key.rfind("fc2.", 0) != 0;
+    EXPECT_EQ(item.value().requires_grad(), !bias_before_bn) << key;
+    if (bias_before_bn) {
+      EXPECT_FALSE(item.value().grad().defined()) << key;
+      ++frozen;
+      continue;
     }
-    EXPECT_TRUE(at::isfinite(item.value().grad()).all().item<bool>()) << item.key();
+    ASSERT_TRUE(item.value().grad().defined()) << key;
+    EXPECT_GT(item.value().grad().abs().sum().item<double>(), 0.0) << key;
+    EXPECT_TRUE(at::isfinite(item.value().grad()).all().item<bool>()) << key;
   }
+  EXPECT_GT(frozen, 10);
+  model->eval();
+  for (const auto& item : model->named_parameters()) EXPECT_TRUE(item.value().requires_grad()) << item.key();
 }
 
 TEST(FlowNet3D, InitialisationFollowsTheSeed) {

@@ -5,4 +5,5 @@ sceneflow_add_test_suite(test_train
     batch_test.cpp
     checkpoint_test.cpp
     trainer_test.cpp
+    distributed_test.cpp
   LIBS sceneflow::train sceneflow::io sceneflow::nn torch)

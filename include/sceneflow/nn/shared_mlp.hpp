@@ -31,6 +31,10 @@ class SharedMlpImpl : public torch::nn::Module {
  public:
   explicit SharedMlpImpl(SharedMlpOptions options);
 
+  /// Also makes the linear maps' biases before batch norm untrainable in training mode (requires_grad false):
+  /// batch norm removes them, so their gradient is zero; in eval mode they count (with the running mean).
+  void train(bool on = true) override;
+
   /// Xavier-uniform weights (TF's default initialiser in tf_util), zero biases, identity batch norm.
   void reset_parameters(at::Generator generator);
 

@@ -57,7 +57,23 @@ struct Batch {
   std::vector<std::int64_t> items;
   std::vector<std::uint8_t> flipped;
   double prepare_seconds = 0;  ///< wall time spent preparing this batch
+  /// This batch's part of a data-parallel step's global batch (both 1 in a single process): the fraction of the
+  /// global batch's slots it holds, and of its labeled slots (0 when it holds none). The losses are scaled by
+  /// them, so that the ranks' losses (and gradients) sum to those of the global batch.
+  double slot_share = 1;
+  double labeled_share = 1;
+  bool global_labeled = false;  ///< some slot of the global batch is labeled
 };
+
+/// The slots [begin, end) of a global batch `plan` as one rank's batch, with its shares (see Batch).
+struct BatchShard {
+  std::vector<SlotPlan> slots;
+  double slot_share = 1;
+  double labeled_share = 1;
+  bool global_labeled = false;
+};
+BatchShard shard_of(const std::vector<SlotPlan>& plan, const PairDataset& dataset, std::int64_t begin,
+                    std::int64_t end);
 
 /// Reads, cleans and caches pairs (after ground removal), then prepares examples. Thread-safe.
 class ExampleSource {

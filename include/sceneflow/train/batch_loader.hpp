@@ -18,9 +18,11 @@ namespace sceneflow::train {
 class BatchLoader {
  public:
   /// Prepares the batches of steps first_step, first_step + 1, ... up to last_step with `workers` threads,
-  /// at most `workers + 1` batches ahead of the consumer.
+  /// at most `workers + 1` batches ahead of the consumer. A rank of a data-parallel run prepares the slots
+  /// [slot_begin, slot_end) of each global batch of `batch_size` (default: all of them).
   BatchLoader(const ExampleSource& source, const ObjectiveConfig& objective, std::int64_t batch_size,
-              std::uint64_t seed, std::int64_t first_step, std::int64_t last_step, std::int64_t workers);
+              std::uint64_t seed, std::int64_t first_step, std::int64_t last_step, std::int64_t workers,
+              std::int64_t slot_begin = 0, std::int64_t slot_end = -1);
   /// Stops and joins the workers (a batch being prepared is finished first).
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
@@ -38,6 +40,8 @@ class BatchLoader {
   const ExampleSource& source_;
   ObjectiveConfig objective_;
   std::int64_t batch_size_;
+  std::int64_t slot_begin_;
+  std::int64_t slot_end_;
   std::uint64_t seed_;
   std::int64_t last_step_;
   std::int64_t ahead_;

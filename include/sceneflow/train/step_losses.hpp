@@ -1,6 +1,7 @@
 #pragma once
-/// The objective of one batch: the single place where a training step's loss is formed, so that a later
-/// data-parallel trainer wraps exactly this.
+/// The objective of one batch: the single place where a training step's loss is formed. A rank of a
+/// data-parallel run gets its terms scaled by its share of the global batch (Batch::slot_share,
+/// labeled_share), so that summing the ranks' terms and gradients gives the global batch's.
 
 #include <ATen/core/Tensor.h>
 
@@ -24,7 +25,7 @@ struct StepLosses {
 /// mixed:           total = w_nn·L_NN + w_cycle·L_cycle + w_supervised·L_gt over the labeled slots
 /// With `evaluate_all_terms` every term the batch allows is computed (validation reports), the ones outside
 /// the objective detached. The model runs in whatever mode (train/eval) and grad mode the caller set; the
-/// batch is moved to `device`.
+/// batch is moved to `device`. Every term is scaled by the batch's share (a no-op in a single process).
 StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
                           const c10::Device& device, bool evaluate_all_terms = false);
 

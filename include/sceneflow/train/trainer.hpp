@@ -10,12 +10,15 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "sceneflow/train/train_config.hpp"
 
 namespace sceneflow::train {
+
+class Communicator;
 
 struct TrainRunOptions {
   std::string out_dir;     ///< RUN_DIR (created if needed)
@@ -28,6 +31,14 @@ struct TrainRunOptions {
   std::string device = "cpu";
   /// Called on the training thread with every record as it is appended to log.jsonl.
   std::function<void(const nlohmann::json& record)> on_record;
+  /// A rank of a data-parallel run (distributed.hpp): its process group; null in a single process. Every rank
+  /// gets the same config and options; rank 0 alone writes RUN_DIR (the other ranks read the checkpoint from it
+  /// on resume, so on several machines it must be on a shared filesystem). schedule.batch_size is the global
+  /// batch and must be a multiple of the world size.
+  std::shared_ptr<Communicator> communicator;
+  /// Batch norm with the statistics of the global batch (SyncBatchNorm). false: each rank normalises with its
+  /// own shard's statistics, which makes the result differ from a single process with the same global batch.
+  bool sync_batch_norm = true;
   /// Test hook: may replace a step's loss before the non-finite guard inspects it.
   std::function<void(std::int64_t step, at::Tensor& loss)> loss_hook;
 };
@@ -42,6 +53,9 @@ struct TrainSummary {
   double data_wait_seconds = 0;  ///< total time the step loop waited for batches
   nlohmann::json config;         ///< the effective config
 };
+
+/// Throws core::ConfigError (schedule.batch_size) unless the global batch splits evenly over `processes`.
+void check_batch_splits(const TrainConfig& config, int processes);
 
 /// Runs (or resumes) a training run. `config` is the JSON config (null with resume: the stored one). Every
 /// check happens before the first step: config values (core::ConfigError naming the key), missing or empty

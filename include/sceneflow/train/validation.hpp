@@ -3,7 +3,9 @@
 /// saw where the pairs are labeled, and the label-free NN and cycle losses everywhere.
 
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
@@ -35,7 +37,11 @@ BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objecti
 
 /// Runs `model` in eval mode without gradients over the first `count` pairs of `source` (all when count <= 0
 /// or larger), prepared with fixed seeds and no flip; restores the model's training mode afterwards.
+/// In a data-parallel run each of `shards` ranks passes its `shard` and a `sum` (an all-reduce over the ranks):
+/// the rank takes every shards-th validation batch and every rank returns the sums over all of them.
 ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
-                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device);
+                          std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device,
+                          std::int64_t shard = 0, std::int64_t shards = 1,
+                          const std::function<void(std::vector<double>&)>& sum = {});
 
 }  // namespace sceneflow::train
