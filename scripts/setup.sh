@@ -14,6 +14,7 @@ packages=(
   libeigen3-dev libnanoflann-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
   libzip-dev zlib1g-dev
+  libgloo-dev                # headers of c10d's Gloo process group (data-parallel training)
   libflatbuffers-dev liblz4-dev libzstd-dev   # Arrow IPC (Feather) reader
   libcairo2-dev libpng-dev fonts-dejavu-core
   libgtest-dev libgmock-dev libbenchmark-dev
