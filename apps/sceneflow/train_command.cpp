@@ -77,10 +77,14 @@ void print_record(const nlohmann::json& r) {
     for (const char* key : {"supervised", "nn", "cycle"}) {
       if (r.contains(key)) terms += fmt::format("  {} {}", key, number(r, key));
     }
-    fmt::print(stderr, "step {}/{}  loss {}{}  lr {:.2e}  {} s/step  {} samples/s  data wait {} s  ETA {}\n",
+    const std::string allreduce = r.contains("allreduce_mb")
+                                      ? fmt::format("  all-reduce {} MB {} s", number(r, "allreduce_mb", "{:.2f}"),
+                                                    number(r, "allreduce_wait_s", "{:.3f}"))
+                                      : std::string();
+    fmt::print(stderr, "step {}/{}  loss {}{}  lr {:.2e}  {} s/step  {} samples/s  data wait {} s{}  ETA {}\n",
                r.value("step", 0), r.value("steps", 0), number(r, "loss"), terms, r.value("lr", 0.0),
                number(r, "s_per_step", "{:.2f}"), number(r, "samples_per_s", "{:.1f}"),
-               number(r, "data_wait_s", "{:.3f}"), r.value("eta", std::string("-")));
+               number(r, "data_wait_s", "{:.3f}"), allreduce, r.value("eta", std::string("-")));
   } else if (type == "val") {
     std::string metrics;
     if (r.contains("epe")) {
@@ -92,10 +96,14 @@ void print_record(const nlohmann::json& r) {
                r.value("pairs", 0), metrics, number(r, "loss"), number(r, "nn"), number(r, "cycle"),
                r.value("best", false) ? "  [best]" : "");
   } else if (type == "start") {
-    fmt::print(stderr, "{} at step {} of {}: {} training pairs, {} validation pairs, best by {}, {} threads\n",
+    const int processes = r.value("processes", 1);
+    fmt::print(stderr, "{} at step {} of {}: {} training pairs, {} validation pairs, best by {}, {} threads{}\n",
                r.value("resumed", false) ? "resuming" : "training", r.value("step", 0), r.value("steps", 0),
                r.value("train_pairs", 0), r.value("val_pairs", 0), r.value("best_metric", std::string("-")),
-               r.value("threads", 0));
+               r.value("threads", 0),
+               processes > 1 ? fmt::format(" per process, {} processes (batch norm: {})", processes,
+                                           r.value("bn_stats", std::string("-")))
+                             : std::string());
   }
 }
 
@@ -129,8 +137,8 @@ void run_train(const TrainArgs& a, const GlobalOptions& global) {
   }
   train::DistributedOptions distributed = train::distributed_options_from_environment(a.rendezvous);
   if (a.nproc > 1 && distributed.world_size != a.nproc) {
-    throw CLI::ValidationError("--nproc", fmt::format("says {} processes but WORLD_SIZE is {}", a.nproc,
-                                                      distributed.world_size));
+    throw CLI::ValidationError("--nproc",
+                               fmt::format("says {} processes but WORLD_SIZE is {}", a.nproc, distributed.world_size));
   }
   distributed.timeout = timeout;
   distributed.backend = a.backend;
@@ -149,8 +157,9 @@ void run_train(const TrainArgs& a, const GlobalOptions& global) {
   options.sync_batch_norm = a.bn_stats == "global";
   if (!global.quiet && root) options.on_record = print_record;
   if (root && communicator && !options.sync_batch_norm) {
-    fmt::print(stderr, "note: --bn-stats local: each of the {} processes normalises with its own shard's batch-norm "
-                       "statistics, so the result differs from one process with the same global batch\n",
+    fmt::print(stderr,
+               "note: --bn-stats local: each of the {} processes normalises with its own shard's batch-norm "
+               "statistics, so the result differs from one process with the same global batch\n",
                distributed.world_size);
   }
   const train::TrainSummary s = train::run_training(config, options);

@@ -29,8 +29,8 @@ void add_shifted_moments(const T* __restrict__ row, const T* __restrict__ shift,
 }
 
 template <typename T>
-void affine_row(const T* __restrict__ in, const T* __restrict__ scale, const T* __restrict__ shift,
-                T* __restrict__ out, std::int64_t c, bool relu) {
+void affine_row(const T* __restrict__ in, const T* __restrict__ scale, const T* __restrict__ shift, T* __restrict__ out,
+                std::int64_t c, bool relu) {
   if (relu) {
     for (std::int64_t ch = 0; ch < c; ++ch) out[ch] = std::max(in[ch] * scale[ch] + shift[ch], T(0));
   } else {
@@ -63,8 +63,7 @@ void backward_sums_row(const T* __restrict__ g, const T* __restrict__ x, const T
 template <typename T>
 void backward_dx_row(const T* __restrict__ g, const T* __restrict__ x, const T* __restrict__ scale,
                      const T* __restrict__ shift, const T* __restrict__ mean, const T* __restrict__ a,
-                     const T* __restrict__ m, const T* __restrict__ k, T* __restrict__ out, std::int64_t c,
-                     bool relu) {
+                     const T* __restrict__ m, const T* __restrict__ k, T* __restrict__ out, std::int64_t c, bool relu) {
   if (relu) {
     for (std::int64_t ch = 0; ch < c; ++ch) {
       const T gr = g[ch];
@@ -105,9 +104,8 @@ template <typename T>
 void batch_moments(const T* px, std::int64_t& rows, std::int64_t c, BatchNormSync* sync, std::vector<double>& mean,
                    std::vector<double>& var) {
   std::vector<T> shift_by(px, px + c);
-  const std::vector<double> sums = column_sums<T>(rows, c, 2, [&](std::int64_t r, T* acc) {
-    add_shifted_moments(px + r * c, shift_by.data(), acc, acc + c, c);
-  });
+  const std::vector<double> sums = column_sums<T>(
+      rows, c, 2, [&](std::int64_t r, T* acc) { add_shifted_moments(px + r * c, shift_by.data(), acc, acc + c, c); });
   mean.assign(static_cast<std::size_t>(c), 0.0);
   var.assign(static_cast<std::size_t>(c), 0.0);
   const auto n = static_cast<double>(rows);
@@ -210,15 +208,14 @@ void backward_kernel(const at::Tensor& grad, const at::Tensor& x, const at::Tens
   T* pdx = dx.data_ptr<T>();
   at::parallel_for(0, rows, kRowsPerTask, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t r = begin; r < end; ++r) {
-      backward_dx_row(pg + r * c, px + r * c, scale, shift, mean, a.data(), m.data(), k.data(), pdx + r * c, c,
-                      relu);
+      backward_dx_row(pg + r * c, px + r * c, scale, shift, mean, a.data(), m.data(), k.data(), pdx + r * c, c, relu);
     }
   });
 }
 
 template <typename T>
-void pool_group(const T* __restrict__ x, const T* __restrict__ scale, const T* __restrict__ shift,
-                T* __restrict__ best, std::int32_t* __restrict__ arg, std::int64_t k, std::int64_t c) {
+void pool_group(const T* __restrict__ x, const T* __restrict__ scale, const T* __restrict__ shift, T* __restrict__ best,
+                std::int32_t* __restrict__ arg, std::int64_t k, std::int64_t c) {
   for (std::int64_t ch = 0; ch < c; ++ch) {
     best[ch] = x[ch] * scale[ch] + shift[ch];
     arg[ch] = 0;
@@ -339,8 +336,8 @@ class BatchNormMaxPool : public torch::autograd::Function<BatchNormMaxPool> {
         for (std::int64_t g = begin; g < end; ++g) {
           for (std::int64_t j = 0; j < k; ++j) {
             const std::int64_t r = g * k + j;
-            pooled_dx_row(pg + g * c, pa + g * c, static_cast<std::int32_t>(j), px + r * c, mean, a.data(),
-                          m.data(), kk.data(), pdx + r * c, c);
+            pooled_dx_row(pg + g * c, pa + g * c, static_cast<std::int32_t>(j), px + r * c, mean, a.data(), m.data(),
+                          kk.data(), pdx + r * c, c);
           }
         }
       });
@@ -384,8 +381,8 @@ class BatchNormRelu : public torch::autograd::Function<BatchNormRelu> {
   }
 };
 
-void update_running(at::Tensor& running_mean, at::Tensor& running_var, const at::Tensor& mean,
-                    const at::Tensor& var, double momentum, std::int64_t rows) {
+void update_running(at::Tensor& running_mean, at::Tensor& running_var, const at::Tensor& mean, const at::Tensor& var,
+                    double momentum, std::int64_t rows) {
   at::NoGradGuard no_grad;
   // The running variance tracks the unbiased estimate, as PyTorch and TF's fused batch norm do.
   running_mean.mul_(1.0 - momentum).add_(mean, momentum);
@@ -395,11 +392,12 @@ void update_running(at::Tensor& running_mean, at::Tensor& running_var, const at:
 }  // namespace
 
 at::Tensor batch_norm_relu(const at::Tensor& x, const at::Tensor& gamma, const at::Tensor& beta,
-                           at::Tensor& running_mean, at::Tensor& running_var, double momentum, double eps,
-                           bool relu) {
-  TORCH_CHECK(x.dim() == 2 && x.size(0) >= 2 && x.size(1) == gamma.size(0),
-              "batch_norm_relu: x must be [R>=2,", gamma.size(0), "] (batch norm needs more than one value per "
-              "channel), got ", x.sizes());
+                           at::Tensor& running_mean, at::Tensor& running_var, double momentum, double eps, bool relu) {
+  TORCH_CHECK(x.dim() == 2 && x.size(0) >= 2 && x.size(1) == gamma.size(0), "batch_norm_relu: x must be [R>=2,",
+              gamma.size(0),
+              "] (batch norm needs more than one value per "
+              "channel), got ",
+              x.sizes());
   const at::Tensor input = x.contiguous();
   at::Tensor mean = at::empty({input.size(1)}, input.options());
   at::Tensor invstd = at::empty({input.size(1)}, input.options());

@@ -36,8 +36,7 @@ OpenedModelFile open_model_file(const std::string& path) {
   }
   c10::IValue format, version, options;
   try {
-    if (!opened.archive.try_read("format", format) || !format.isString() ||
-        format.toStringRef() != kModelFormat) {
+    if (!opened.archive.try_read("format", format) || !format.isString() || format.toStringRef() != kModelFormat) {
       throw core::FileError(path, std::string("not a model file (no '") + kModelFormat + "' format tag)");
     }
     if (!opened.archive.try_read("version", version) || !version.isInt()) {

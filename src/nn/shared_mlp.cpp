@@ -8,8 +8,8 @@
 #include "batch_norm_relu.hpp"
 #include "neighbour_max_pool.hpp"
 #include "point_linear.hpp"
-#include "sceneflow/nn/batch_norm_sync.hpp"
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/nn/batch_norm_sync.hpp"
 
 namespace sceneflow::nn {
 
@@ -83,9 +83,10 @@ at::Tensor SharedMlpImpl::finish_layer(std::size_t i, const at::Tensor& z, bool 
     }
     TORCH_CHECK(current_batch_norm_sync() == nullptr,
                 "synchronised batch norm runs on CPU tensors only; train with per-process batch-norm statistics "
-                "(--bn-stats local) on ", z.device());
-    out = at::batch_norm(z, gammas_[i], betas_[i], means_[i], vars_[i], /*training=*/true,
-                         options_.bn_momentum(), options_.bn_eps(), /*cudnn_enabled=*/true);
+                "(--bn-stats local) on ",
+                z.device());
+    out = at::batch_norm(z, gammas_[i], betas_[i], means_[i], vars_[i], /*training=*/true, options_.bn_momentum(),
+                         options_.bn_eps(), /*cudnn_enabled=*/true);
     return relu ? at::relu_(out) : out;
   }
   // z is always a fresh temporary here, so the ReLU may run in place.
@@ -109,8 +110,8 @@ at::Tensor SharedMlpImpl::forward_from_first_linear_max_pool(const at::Tensor& z
                                                              bool z0_activated) {
   const std::size_t n = weights_.size();
   TORCH_CHECK(options_.relu(), "SharedMlp: max-pooling path needs ReLU layers");
-  TORCH_CHECK(neighbours >= 1 && z0.dim() == 2 && z0.size(0) % neighbours == 0,
-              "SharedMlp: rows must be groups of ", neighbours, ", got ", z0.sizes());
+  TORCH_CHECK(neighbours >= 1 && z0.dim() == 2 && z0.size(0) % neighbours == 0, "SharedMlp: rows must be groups of ",
+              neighbours, ", got ", z0.sizes());
   const std::int64_t groups = z0.size(0) / neighbours;
   if (!(options_.batch_norm() && is_training() && z0.device().is_cpu()) || z0.size(0) < 2) {
     const at::Tensor h = forward_from_first_linear(z0, /*skip_last_relu=*/true, z0_activated);

@@ -178,8 +178,8 @@ BatchShard shard_of(const std::vector<SlotPlan>& plan, const PairDataset& datase
                     std::int64_t end) {
   const auto size = static_cast<std::int64_t>(plan.size());
   if (begin < 0 || end > size || begin >= end) {
-    throw core::Error("batch shard [" + std::to_string(begin) + ", " + std::to_string(end) +
-                      ") outside a batch of " + std::to_string(size));
+    throw core::Error("batch shard [" + std::to_string(begin) + ", " + std::to_string(end) + ") outside a batch of " +
+                      std::to_string(size));
   }
   BatchShard shard;
   std::int64_t labeled = 0, local_labeled = 0;

@@ -6,9 +6,6 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
-#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
-#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <unistd.h>
 
 #include <cerrno>
@@ -16,6 +13,9 @@
 #include <cstring>
 #include <map>
 #include <thread>
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include "sceneflow/core/error.hpp"
 
@@ -175,8 +175,8 @@ std::shared_ptr<Communicator> Communicator::connect(const DistributedOptions& o)
   } catch (const core::Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw core::Error(fmt::format("rank {} of {}: cannot join the run at {}: {}", o.rank, o.world_size, where,
-                                  describe(e)));
+    throw core::Error(
+        fmt::format("rank {} of {}: cannot join the run at {}: {}", o.rank, o.world_size, where, describe(e)));
   }
   return std::shared_ptr<Communicator>(new Communicator(std::move(impl), o.rank, o.world_size));
 }
@@ -208,8 +208,8 @@ void Communicator::wait(Pending& pending) {
   try {
     pending.work_->work->wait();
   } catch (const std::exception& e) {
-    throw core::Error(fmt::format("rank {} of {}: {} failed (another rank stopped, or the timeout passed): {}",
-                                  rank_, size_, pending.work_->what, describe(e)));
+    throw core::Error(fmt::format("rank {} of {}: {} failed (another rank stopped, or the timeout passed): {}", rank_,
+                                  size_, pending.work_->what, describe(e)));
   }
   stats_.wait_seconds += std::chrono::duration<double>(Clock::now() - started).count();
 }
@@ -393,13 +393,11 @@ bool failed(int status) { return !(WIFEXITED(status) && WEXITSTATUS(status) == 0
 
 // The environment of rank `rank`: this process's, with the rendezvous variables replaced.
 std::vector<std::string> rank_environment(int rank, int nproc, std::uint16_t port) {
-  const std::map<std::string, std::string> set = {{"RANK", std::to_string(rank)},
-                                                   {"LOCAL_RANK", std::to_string(rank)},
-                                                   {"WORLD_SIZE", std::to_string(nproc)},
-                                                   {"LOCAL_WORLD_SIZE", std::to_string(nproc)},
-                                                   {"MASTER_ADDR", "127.0.0.1"},
-                                                   {"MASTER_PORT", std::to_string(port)},
-                                                   {"SCENEFLOW_LAUNCHER_STORE", "1"}};
+  const std::map<std::string, std::string> set = {
+      {"RANK", std::to_string(rank)},        {"LOCAL_RANK", std::to_string(rank)},
+      {"WORLD_SIZE", std::to_string(nproc)}, {"LOCAL_WORLD_SIZE", std::to_string(nproc)},
+      {"MASTER_ADDR", "127.0.0.1"},          {"MASTER_PORT", std::to_string(port)},
+      {"SCENEFLOW_LAUNCHER_STORE", "1"}};
   std::vector<std::string> out;
   for (char** e = environ; *e != nullptr; ++e) {
     const std::string entry = *e;
@@ -433,7 +431,8 @@ int run_local_ranks(int nproc, const std::string& program, const std::vector<std
   action.sa_handler = remember_signal;
   sigemptyset(&action.sa_mask);
   action.sa_flags = 0;  // no SA_RESTART: waitpid returns with EINTR
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &action, &old_int);
   sigaction(SIGTERM, &action, &old_term);
   forwarded_signal = 0;

@@ -14,9 +14,12 @@ namespace {
 at::Tensor supervised_term(const ObjectiveConfig& objective, const at::Tensor& flow, const at::Tensor& truth,
                            const at::Tensor& mask) {
   switch (objective.supervised_loss) {
-    case SupervisedLoss::kEpe: return losses::epe_loss(flow, truth, mask);
-    case SupervisedLoss::kBerhu: return losses::berhu_loss(flow, truth, objective.berhu_threshold, mask);
-    case SupervisedLoss::kSquared: break;
+    case SupervisedLoss::kEpe:
+      return losses::epe_loss(flow, truth, mask);
+    case SupervisedLoss::kBerhu:
+      return losses::berhu_loss(flow, truth, objective.berhu_threshold, mask);
+    case SupervisedLoss::kSquared:
+      break;
   }
   return losses::supervised_loss(flow, truth, mask);
 }

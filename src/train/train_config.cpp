@@ -34,16 +34,14 @@ std::string enum_name(Enum value, const std::pair<const char*, Enum> (&names)[N]
   return names[0].first;
 }
 
-constexpr std::pair<const char*, SourceKind> kSourceKinds[] = {
-    {"auto", SourceKind::kAuto},
-    {"pairs", SourceKind::kPairs},
-    {"sequences", SourceKind::kSequences},
-    {"simulate", SourceKind::kSimulate}};
-constexpr std::pair<const char*, PointSampling> kSamplings[] = {
-    {"window", PointSampling::kWindow},
-    {"random", PointSampling::kRandom},
-    {"fps", PointSampling::kFarthestPoint},
-    {"patch", PointSampling::kPatch}};
+constexpr std::pair<const char*, SourceKind> kSourceKinds[] = {{"auto", SourceKind::kAuto},
+                                                               {"pairs", SourceKind::kPairs},
+                                                               {"sequences", SourceKind::kSequences},
+                                                               {"simulate", SourceKind::kSimulate}};
+constexpr std::pair<const char*, PointSampling> kSamplings[] = {{"window", PointSampling::kWindow},
+                                                                {"random", PointSampling::kRandom},
+                                                                {"fps", PointSampling::kFarthestPoint},
+                                                                {"patch", PointSampling::kPatch}};
 constexpr std::pair<const char*, WindowStart> kWindowStarts[] = {{"random", WindowStart::kRandom},
                                                                  {"aligned", WindowStart::kAligned}};
 constexpr std::pair<const char*, WindowPairing> kWindowPairings[] = {{"same", WindowPairing::kSame},
@@ -51,9 +49,8 @@ constexpr std::pair<const char*, WindowPairing> kWindowPairings[] = {{"same", Wi
 constexpr std::pair<const char*, ObjectiveType> kObjectives[] = {{"supervised", ObjectiveType::kSupervised},
                                                                  {"self_supervised", ObjectiveType::kSelfSupervised},
                                                                  {"mixed", ObjectiveType::kMixed}};
-constexpr std::pair<const char*, SupervisedLoss> kSupervisedLosses[] = {{"squared", SupervisedLoss::kSquared},
-                                                                       {"epe", SupervisedLoss::kEpe},
-                                                                       {"berhu", SupervisedLoss::kBerhu}};
+constexpr std::pair<const char*, SupervisedLoss> kSupervisedLosses[] = {
+    {"squared", SupervisedLoss::kSquared}, {"epe", SupervisedLoss::kEpe}, {"berhu", SupervisedLoss::kBerhu}};
 constexpr std::pair<const char*, BestMetric> kBestMetrics[] = {
     {"auto", BestMetric::kAuto}, {"epe", BestMetric::kEpe}, {"loss", BestMetric::kLoss}};
 
@@ -365,9 +362,9 @@ json train_config_to_json(const TrainConfig& c) {
                    {"val_every", s.val_every},
                    {"checkpoint_every", s.checkpoint_every},
                    {"best_metric", to_string(s.best_metric)}};
-  json out = {{"seed", c.seed},        {"init", {{"zero_head", c.init.zero_head}}},
-              {"data", data},          {"objective", objective},
-              {"optim", optim},        {"schedule", schedule}};
+  json out = {{"seed", c.seed}, {"init", {{"zero_head", c.init.zero_head}}},
+              {"data", data},   {"objective", objective},
+              {"optim", optim}, {"schedule", schedule}};
   if (c.model) out["model"] = nn::flownet3d_options_to_json(*c.model);
   // Written only when not the default, so that the configs (and stored checkpoints) of float32 runs stay as they were.
   if (c.precision == Precision::kFloat64) out["precision"] = "float64";

@@ -121,10 +121,10 @@ void check_ranks_agree(Communicator& comm, const json& config, const nn::FlowNet
                                                   comm.rank()));
   }
   if (mine[2] != root[2] || mine[3] != root[3]) {
-    throw core::Error(fmt::format("rank {} starts from other weights or another step ({}) than rank 0 ({}); do all "
-                                  "ranks read the same run folder and --init model?",
-                                  comm.rank(), static_cast<std::int64_t>(mine[2]),
-                                  static_cast<std::int64_t>(root[2])));
+    throw core::Error(
+        fmt::format("rank {} starts from other weights or another step ({}) than rank 0 ({}); do all "
+                    "ranks read the same run folder and --init model?",
+                    comm.rank(), static_cast<std::int64_t>(mine[2]), static_cast<std::int64_t>(root[2])));
   }
 }
 
@@ -360,16 +360,24 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   summary.last_step = state.step;
   summary.best_step = state.best_step;
   summary.best_value = state.best_value;
-  log.write({{"type", "start"},
-             {"step", state.step},
-             {"steps", total},
-             {"resumed", options.resume},
-             {"train_pairs", datasets.train.size()},
-             {"val_pairs", datasets.val.size()},
-             {"best_metric", to_string(best_metric)},
-             {"threads", at::get_num_threads()},
-             {"processes", world},
-             {"bn_stats", world > 1 && !options.sync_batch_norm ? "per-process" : "global batch"}});
+  // Data parallel: gradients summed over the ranks during backward, batch norm over the global batch.
+  std::unique_ptr<GradientReducer> reducer;
+  if (world > 1) reducer = std::make_unique<GradientReducer>(options.communicator, model->parameters());
+  json start_record = {{"type", "start"},
+                       {"step", state.step},
+                       {"steps", total},
+                       {"resumed", options.resume},
+                       {"train_pairs", datasets.train.size()},
+                       {"val_pairs", datasets.val.size()},
+                       {"best_metric", to_string(best_metric)},
+                       {"threads", at::get_num_threads()},
+                       {"processes", world},
+                       {"bn_stats", world > 1 && !options.sync_batch_norm ? "per-process" : "global batch"}};
+  if (reducer) {
+    start_record["gradient_buckets"] = reducer->bucket_count();
+    start_record["gradient_mb"] = static_cast<double>(reducer->bytes_per_step()) / 1e6;
+  }
+  log.write(start_record);
   if (state.step >= last) {
     // A kill between the last checkpoint and its model-last.pt leaves that file stale or missing: write it again
     // from the checkpoint's weights, so that a run resumed at its end always has the model of its checkpoint.
@@ -401,9 +409,6 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   const std::int64_t shard = config.schedule.batch_size / world;
   BatchLoader loader(train_source, config.objective, config.schedule.batch_size, config.seed, state.step + 1, last,
                      config.data.workers, rank * shard, (rank + 1) * shard);
-  // Data parallel: gradients summed over the ranks during backward, batch norm over the global batch.
-  std::unique_ptr<GradientReducer> reducer;
-  if (world > 1) reducer = std::make_unique<GradientReducer>(options.communicator, model->parameters());
   const nn::BatchNormSyncScope bn_sync(world > 1 && options.sync_batch_norm ? comm : nullptr);
   const auto sum_over_ranks = [comm](std::vector<double>& v) { comm->sum(v); };
   CommunicationStats interval_comm;
@@ -432,9 +437,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     const bool has_supervised = config.objective.type == ObjectiveType::kSupervised ||
                                 (config.objective.type == ObjectiveType::kMixed && batch.global_labeled);
     const bool has_self_supervised = config.objective.type != ObjectiveType::kSupervised;
-    const std::vector<std::tuple<const char*, bool, double>> terms = {
-        {"supervised", has_supervised, values[1]}, {"nn", has_self_supervised, values[2]},
-        {"cycle", has_self_supervised, values[3]}};
+    const std::vector<std::tuple<const char*, bool, double>> terms = {{"supervised", has_supervised, values[1]},
+                                                                      {"nn", has_self_supervised, values[2]},
+                                                                      {"cycle", has_self_supervised, values[3]}};
     if (!std::isfinite(loss_value)) {
       std::string text;
       for (const auto& [name, present, value] : terms) {

@@ -45,7 +45,8 @@ BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objecti
 
 ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
                           std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device,
-                          std::int64_t shard, std::int64_t shards, const std::function<void(std::vector<double>&)>& sum) {
+                          std::int64_t shard, std::int64_t shards,
+                          const std::function<void(std::vector<double>&)>& sum) {
   const std::int64_t size = source.dataset().size();
   const std::int64_t n = count <= 0 ? size : std::min(count, size);
   const bool was_training = model->is_training();
@@ -76,8 +77,12 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
     }
   }
   if (sum) {
-    std::vector<double> v = {static_cast<double>(r.pairs), static_cast<double>(r.labeled_pairs), loss_sum, nn_sum,
-                             cycle_sum, supervised_sum};
+    std::vector<double> v = {static_cast<double>(r.pairs),
+                             static_cast<double>(r.labeled_pairs),
+                             loss_sum,
+                             nn_sum,
+                             cycle_sum,
+                             supervised_sum};
     for (metrics::FlowErrorSums* e : {&r.errors, &r.zero_errors}) {
       v.insert(v.end(), {static_cast<double>(e->count), e->epe_sum, static_cast<double>(e->acc_strict),
                          static_cast<double>(e->acc_relaxed), static_cast<double>(e->outliers)});

@@ -1,11 +1,16 @@
 // End-to-end checks of the sceneflow executable: exit codes, one-line errors,
 // and the convert/info commands on files made here.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "nn/small_model.hpp"
 #include "sceneflow/io/arrays.hpp"
@@ -691,7 +697,9 @@ TEST(Cli, TrainOnTwoProcessesGivesTheWeightsOfOneProcessWithTheSameGlobalBatch) 
         ++starts;
         EXPECT_EQ(record["processes"], 2);
       }
-      if (record["type"] == "train") EXPECT_GT(record.value("allreduce_mb", 0.0), 0.0);
+      if (record["type"] == "train") {
+        EXPECT_GT(record.value("allreduce_mb", 0.0), 0.0);
+      }
     }
     EXPECT_EQ(starts, 1);
   }
@@ -700,6 +708,77 @@ TEST(Cli, TrainOnTwoProcessesGivesTheWeightsOfOneProcessWithTheSameGlobalBatch) 
   EXPECT_NE(odd.code, 0);
   EXPECT_NE(odd.output.find("schedule.batch_size"), std::string::npos) << odd.output;
   EXPECT_EQ(std::count(odd.output.begin(), odd.output.end(), '\n'), 1) << odd.output;
+}
+
+TEST(Cli, AKilledRankStopsTheWholeRunWithAResumableCheckpoint) {
+  const std::string dir = temp_dir("nproc_kill");
+  std::filesystem::create_directories(dir + "/data/train");
+  for (int i = 0; i < 4; ++i) {
+    io::write_kitti_sceneflow(dir + "/data/train/00000" + std::to_string(i) + ".npz",
+                              labeled_pair(256, 60 + static_cast<std::uint64_t>(i)));
+  }
+  const nlohmann::json config = {
+      {"seed", 1},
+      {"data",
+       {{"train", {{{"path", dir + "/data/train"}, {"kind", "pairs"}, {"labels", false}}}},
+        {"num_points", 64},
+        {"ground", "labels"},
+        {"workers", 1},
+        {"val_fraction", 0.0}}},
+      {"model", nn::flownet3d_options_to_json(test::small_options().init_seed(3))},
+      {"schedule",
+       {{"steps", 100000}, {"batch_size", 2}, {"log_every", 10}, {"val_every", 0}, {"checkpoint_every", 5}}}};
+  std::ofstream(dir + "/c.json") << config.dump(2);
+  const std::string log = dir + "/launcher.txt";
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, 1, 2);
+  std::vector<std::string> args = {SCENEFLOW_CLI_PATH, "--threads", "1",          "-q",      "train",
+                                   dir + "/c.json",    "--out",     dir + "/run", "--nproc", "2"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t launcher = 0;
+  ASSERT_EQ(posix_spawn(&launcher, SCENEFLOW_CLI_PATH, &files, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&files);
+  // Once a checkpoint exists, kill -9 one of the two ranks (the launcher's children).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  std::vector<pid_t> ranks;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream children("/proc/" + std::to_string(launcher) + "/task/" + std::to_string(launcher) + "/children");
+    ranks.clear();
+    for (pid_t p = 0; children >> p;) ranks.push_back(p);
+    if (ranks.size() == 2 && std::filesystem::exists(dir + "/run/checkpoint.pt")) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(ranks.size(), 2u);
+  ASSERT_EQ(::kill(ranks[1], SIGKILL), 0);
+  // The launcher stops the other rank and exits 1 within seconds, naming the rank.
+  int status = 0;
+  pid_t done = 0;
+  const auto killed_at = std::chrono::steady_clock::now();
+  while ((done = ::waitpid(launcher, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() - killed_at < std::chrono::seconds(60)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (done == 0) {
+    ::kill(launcher, SIGKILL);
+    ::waitpid(launcher, &status, 0);
+    FAIL() << "the launcher did not stop within 60 s";
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+  EXPECT_LT(seconds, 20.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream in(log);
+  const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(output.find("rank 1 was killed by signal 9"), std::string::npos) << output;
+  EXPECT_NE(output.find("continue with --resume"), std::string::npos) << output;
+  for (const pid_t p : ranks) EXPECT_NE(::kill(p, 0), 0) << "rank process " << p << " still runs";
+  // The checkpoint it names resumes, here on one process, to a finite step count.
+  const CliRun resumed = run("--threads 1 -q train --out " + dir + "/run --resume --set schedule.steps=12");
+  EXPECT_EQ(resumed.code, 0) << resumed.output;
 }
 
 }  // namespace

@@ -2,11 +2,12 @@
 // synchronised batch norm against one batch norm over the global batch, the gradient all-reduce, failures that
 // must stop a run instead of hanging it, the launcher, and the environment it is configured by.
 
+#include "sceneflow/train/distributed.hpp"
+
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -14,15 +15,15 @@
 #include <future>
 #include <string>
 #include <thread>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <vector>
 
+#include "nn/small_model.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/nn/batch_norm_sync.hpp"
-#include "nn/small_model.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
 #include "sceneflow/nn/shared_mlp.hpp"
 #include "sceneflow/train/step_losses.hpp"
-#include "sceneflow/train/distributed.hpp"
 
 namespace sceneflow::train {
 namespace {
@@ -332,8 +333,9 @@ TEST(Distributed, LauncherStopsEveryRankWhenOneFails) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 20.0);
   // Every rank sees the environment of torch.distributed's launchers.
   EXPECT_EQ(run_local_ranks(3, "/bin/sh",
-                            {"-c", "[ \"$WORLD_SIZE\" = 3 ] && [ \"$LOCAL_RANK\" = \"$RANK\" ] && [ -n \"$MASTER_PORT\" ] "
-                                   "&& [ \"$MASTER_ADDR\" = 127.0.0.1 ] && [ \"$SCENEFLOW_LAUNCHER_STORE\" = 1 ]"},
+                            {"-c",
+                             "[ \"$WORLD_SIZE\" = 3 ] && [ \"$LOCAL_RANK\" = \"$RANK\" ] && [ -n \"$MASTER_PORT\" ] "
+                             "&& [ \"$MASTER_ADDR\" = 127.0.0.1 ] && [ \"$SCENEFLOW_LAUNCHER_STORE\" = 1 ]"},
                             milliseconds(10000)),
             0);
 }
@@ -377,7 +379,8 @@ TEST(Distributed, EnvironmentIsReadAndCheckedLikeTorchDistributed) {
     EXPECT_EQ(o.rank, 0);
   }
   {
-    const ScopedEnv env(Vars{{"WORLD_SIZE", "4"}, {"RANK", "2"}, {"MASTER_ADDR", "10.0.0.5"}, {"MASTER_PORT", "29600"}});
+    const ScopedEnv env(
+        Vars{{"WORLD_SIZE", "4"}, {"RANK", "2"}, {"MASTER_ADDR", "10.0.0.5"}, {"MASTER_PORT", "29600"}});
     DistributedOptions o = distributed_options_from_environment("");
     EXPECT_EQ(o.world_size, 4);
     EXPECT_EQ(o.rank, 2);
@@ -396,13 +399,11 @@ TEST(Distributed, EnvironmentIsReadAndCheckedLikeTorchDistributed) {
   }
   {
     const ScopedEnv env(Vars{{"WORLD_SIZE", "two"}, {"RANK", "0"}});
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"),
-              std::string::npos);
+    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"), std::string::npos);
   }
   {
     const ScopedEnv env(Vars{{"RANK", "0"}});
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"),
-              std::string::npos);
+    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"), std::string::npos);
   }
   {
     const ScopedEnv env;

@@ -47,8 +47,8 @@ DistributedOptions distributed_options_from_environment(const std::string& rende
 /// Counters of the collectives a Communicator ran (for the log).
 struct CommunicationStats {
   std::int64_t all_reduces = 0;
-  std::int64_t bytes = 0;     ///< payload bytes all-reduced
-  double wait_seconds = 0;    ///< time spent blocked waiting for collectives to complete
+  std::int64_t bytes = 0;   ///< payload bytes all-reduced
+  double wait_seconds = 0;  ///< time spent blocked waiting for collectives to complete
 };
 
 /// A process group: the collectives the trainer needs. Failures (a peer gone, a timeout) throw core::Error
