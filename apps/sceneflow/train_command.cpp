@@ -117,9 +117,6 @@ void run_train(const TrainArgs& a, const GlobalOptions& global) {
     throw CLI::ValidationError("config", "a config file is required (or --resume to continue a run)");
   }
   core::apply_overrides(config, a.overrides);
-  if (a.bn_stats != "global" && a.bn_stats != "local") {
-    throw CLI::ValidationError("--bn-stats", "must be global or local, got '" + a.bn_stats + "'");
-  }
   const auto timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.timeout_s * 1000));
   // --nproc N: this process becomes the launcher of N ranks (this program again, with RANK etc. set).
   if (a.nproc > 1 && std::getenv("SCENEFLOW_LAUNCHER_STORE") == nullptr) {
@@ -203,8 +200,10 @@ void add_train_command(CLI::App& app, const GlobalOptions& global) {
                   "process also needs WORLD_SIZE and RANK)");
   cmd->add_option("--bn-stats", a->bn_stats,
                   "Batch-norm statistics across processes: global (synchronised, the global batch's; default) or "
-                  "local (each process's own shard: changes the result)");
-  cmd->add_option("--backend", a->backend, "Collective backend: gloo (CPU; default) or nccl (CUDA builds)");
+                  "local (each process's own shard: changes the result)")
+      ->check(CLI::IsMember({"global", "local"}));
+  cmd->add_option("--backend", a->backend, "Collective backend: gloo (CPU; default) or nccl (CUDA builds)")
+      ->check(CLI::IsMember({"gloo", "nccl"}));
   cmd->add_option("--dist-timeout", a->timeout_s,
                   "Seconds a process waits for the others (rendezvous, every collective) before the run stops")
       ->check(CLI::PositiveNumber);
