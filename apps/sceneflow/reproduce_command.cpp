@@ -81,7 +81,7 @@ void add_reproduce_command(CLI::App& app, const GlobalOptions& global) {
       "to continue)");
   auto a = std::make_shared<ReproduceArgs>();
   cmd->add_option("--profile,-p", a->profile,
-                  "quick (Table 1, ~9 min), standard (all tables, ~40 min), full (the paper's sizes, for a GPU), or "
+                  "quick (Table 1, 4-10 min on 2 cores), standard (all tables, ~40 min), full (the paper's sizes, for a GPU), or "
                   "a profile .json")
       ->capture_default_str();
   cmd->add_option("--out,-o", a->out, "Output folder (default: out/<profile>)");
