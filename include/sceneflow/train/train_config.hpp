@@ -192,7 +192,7 @@ struct InitConfig {
   bool zero_head = false;
 };
 
-/// Arithmetic of training: float32 (the default, as the paper), or float64, about 2x slower, for checking
+/// Arithmetic of training: float32 (the default, as the paper), or float64, ~2.2x slower, for checking
 /// numerics (e.g. that a data-parallel run computes what one process does; docs/distributed.md). Model files are
 /// always written in float32; checkpoints keep the training precision.
 enum class Precision { kFloat32, kFloat64 };
