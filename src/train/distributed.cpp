@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <thread>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
@@ -190,11 +191,14 @@ Communicator::Pending::Pending(Communicator& owner, std::unique_ptr<Work> work, 
     : owner_(owner), work_(std::move(work)), bytes_(bytes) {}
 
 Communicator::Pending::~Pending() {
-  if (done_) return;
-  try {
-    work_->work->wait();
-  } catch (...) {  // a destructor during unwinding: the failure was or will be reported elsewhere
-  }
+  if (done_ || work_->work->isCompleted()) return;
+  // Abandoned while running: only on the way out of a failed step (an exception unwinding the trainer). Waiting
+  // here could take the whole timeout, once per bucket; freeing the tensor could let the collective write into
+  // freed memory. So it is kept, with its tensor, until the process ends.
+  static std::mutex mutex;
+  static auto* abandoned = new std::vector<std::unique_ptr<Work>>();
+  const std::lock_guard<std::mutex> lock(mutex);
+  abandoned->push_back(std::move(work_));
 }
 
 void Communicator::Pending::wait() {
