@@ -122,12 +122,6 @@ struct Communicator::Impl {
 #endif
     return gloo->broadcast(tensors, options);
   }
-  c10::intrusive_ptr<c10d::Work> barrier() {
-#ifdef USE_C10D_NCCL
-    if (nccl) return nccl->barrier();
-#endif
-    return gloo->barrier();
-  }
 };
 
 struct Communicator::Pending::Work {
@@ -218,11 +212,11 @@ void Communicator::wait(Pending& pending) {
   stats_.wait_seconds += std::chrono::duration<double>(Clock::now() - started).count();
 }
 
-std::unique_ptr<Communicator::Pending> Communicator::start_sum(at::Tensor& tensor) {
+std::unique_ptr<Communicator::Pending> Communicator::start_sum(at::Tensor& tensor, const char* what) {
   TORCH_CHECK(tensor.is_contiguous(), "Communicator::start_sum: the tensor must be contiguous");
   auto work = std::make_unique<Pending::Work>();
   work->tensor = tensor;
-  work->what = "gradient all-reduce";
+  work->what = what;
   std::vector<at::Tensor> tensors{tensor};
   try {
     work->work = impl_->allreduce(tensors);
@@ -260,14 +254,6 @@ void Communicator::broadcast(std::vector<double>& values, int root) {
   }
   if (!t.is_same(host)) host.copy_(t);
   stats_.wait_seconds += std::chrono::duration<double>(Clock::now() - started).count();
-}
-
-void Communicator::barrier() {
-  try {
-    impl_->barrier()->wait();
-  } catch (const std::exception& e) {
-    throw core::Error(fmt::format("rank {} of {}: barrier failed: {}", rank_, size_, describe(e)));
-  }
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -339,7 +325,7 @@ void GradientReducer::start_ready_buckets() {
   while (next_bucket_ < buckets_.size() &&
          buckets_[next_bucket_].arrived == static_cast<std::int64_t>(buckets_[next_bucket_].params.size())) {
     Bucket& bucket = buckets_[next_bucket_++];
-    bucket.pending = communicator_->start_sum(bucket.flat);
+    bucket.pending = communicator_->start_sum(bucket.flat, "gradient all-reduce");
   }
 }
 
@@ -375,7 +361,28 @@ void GradientReducer::finish() {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// run_local_ranks
+// LocalRendezvous, run_local_ranks
+
+struct LocalRendezvous::Impl {
+  c10::intrusive_ptr<c10d::TCPStore> store;
+};
+
+LocalRendezvous::LocalRendezvous(std::chrono::milliseconds timeout) : impl_(std::make_unique<Impl>()) {
+  try {
+    c10d::TCPStoreOptions options;
+    options.port = 0;  // the system picks a free port
+    options.isServer = true;
+    options.waitWorkers = false;
+    options.timeout = timeout;
+    impl_->store = c10::make_intrusive<c10d::TCPStore>("127.0.0.1", options);
+  } catch (const std::exception& e) {
+    throw core::Error("cannot start the rendezvous store on 127.0.0.1: " + describe(e));
+  }
+}
+
+LocalRendezvous::~LocalRendezvous() = default;
+
+int LocalRendezvous::port() const { return impl_->store->getPort(); }
 
 namespace {
 
@@ -417,19 +424,8 @@ std::vector<std::string> rank_environment(int rank, int nproc, std::uint16_t por
 int run_local_ranks(int nproc, const std::string& program, const std::vector<std::string>& arguments,
                     std::chrono::milliseconds timeout, std::chrono::seconds grace) {
   if (nproc < 1) throw core::ConfigError("nproc", fmt::format("must be >= 1, got {}", nproc));
-  // The store lives in this process for the whole run; port 0 lets the system pick a free port.
-  c10::intrusive_ptr<c10d::TCPStore> store;
-  try {
-    c10d::TCPStoreOptions options;
-    options.port = 0;
-    options.isServer = true;
-    options.waitWorkers = false;
-    options.timeout = timeout;
-    store = c10::make_intrusive<c10d::TCPStore>("127.0.0.1", options);
-  } catch (const std::exception& e) {
-    throw core::Error("cannot start the rendezvous store on 127.0.0.1: " + describe(e));
-  }
-  const std::uint16_t port = store->getPort();
+  const LocalRendezvous store(timeout);  // lives in this process for the whole run
+  const auto port = static_cast<std::uint16_t>(store.port());
 
   struct sigaction action {};
   action.sa_handler = remember_signal;

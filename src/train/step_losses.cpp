@@ -32,6 +32,8 @@ at::Tensor shared(const at::Tensor& term, double share) {
 
 }  // namespace
 
+double term_value(const at::Tensor& term) { return term.defined() ? term.item<double>() : 0.0; }
+
 StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
                           const c10::Device& device, bool evaluate_all_terms) {
   // Batches are float32; a model trained in float64 gets them converted.

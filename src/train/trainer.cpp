@@ -102,8 +102,6 @@ bool parameters_finite(const nn::FlowNet3D& model) {
   return true;
 }
 
-double term_value(const at::Tensor& t) { return t.defined() ? t.item<double>() : 0.0; }
-
 // What every rank of a data-parallel run must agree on before the first step: the effective config, the step
 // and the weights it starts from. Compared with rank 0's, so that a rank given another config or model file
 // stops with a message instead of silently training something else.

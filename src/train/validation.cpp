@@ -18,8 +18,6 @@ core::Points to_points(const at::Tensor& t) {
   return p;
 }
 
-double value_of(const at::Tensor& t) { return t.defined() ? t.item<double>() : 0.0; }
-
 }  // namespace
 
 double ValidationResult::value(BestMetric metric) const { return metric == BestMetric::kEpe ? errors.epe() : loss; }
@@ -59,9 +57,9 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
     const StepLosses l = compute_losses(model, batch, objective, device, /*evaluate_all_terms=*/true);
     const auto b = static_cast<double>(batch.pos1.size(0));
     r.pairs += batch.pos1.size(0);
-    loss_sum += value_of(l.total) * b;
-    nn_sum += value_of(l.nn) * b;
-    cycle_sum += value_of(l.cycle) * b;
+    loss_sum += term_value(l.total) * b;
+    nn_sum += term_value(l.nn) * b;
+    cycle_sum += term_value(l.cycle) * b;
     if (batch.flow.defined()) {
       const at::Tensor flow = l.flow.to(at::kCPU);
       std::int64_t labeled = 0;
@@ -73,7 +71,7 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
         r.zero_errors.add(metrics::flow_error_sums(core::Points::Zero(truth.rows(), 3), truth));
       }
       r.labeled_pairs += labeled;
-      supervised_sum += value_of(l.supervised) * static_cast<double>(labeled);
+      supervised_sum += term_value(l.supervised) * static_cast<double>(labeled);
     }
   }
   if (sum) {

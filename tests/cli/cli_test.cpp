@@ -616,6 +616,15 @@ TEST(Cli, InferViewWritesTheViewerOfThePrediction) {
   EXPECT_EQ(run("infer " + dir + "/scene.npz --ego-motion icp --view " + dir + "/scene.png").code, 2);
 }
 
+// `count` labeled 256-point pairs 000000.npz ... in `folder`, seeds first_seed, first_seed + 1, ...
+void write_training_pairs(const std::string& folder, int count, std::uint64_t first_seed) {
+  std::filesystem::create_directories(folder);
+  for (int i = 0; i < count; ++i) {
+    io::write_kitti_sceneflow(folder + "/00000" + std::to_string(i) + ".npz",
+                              labeled_pair(256, first_seed + static_cast<std::uint64_t>(i)));
+  }
+}
+
 // Weights and buffers of two model files: the largest absolute difference, and where it is.
 struct WeightDifference {
   double value = 0;
@@ -644,11 +653,7 @@ WeightDifference max_weight_difference(const std::string& a, const std::string& 
 
 TEST(Cli, TrainOnTwoProcessesGivesTheWeightsOfOneProcessWithTheSameGlobalBatch) {
   const std::string dir = temp_dir("nproc");
-  std::filesystem::create_directories(dir + "/data/train");
-  for (int i = 0; i < 6; ++i) {
-    io::write_kitti_sceneflow(dir + "/data/train/00000" + std::to_string(i) + ".npz",
-                              labeled_pair(256, 40 + static_cast<std::uint64_t>(i)));
-  }
+  write_training_pairs(dir + "/data/train", 6, 40);
   for (const std::string objective : {"self_supervised", "mixed"}) {
     SCOPED_TRACE(objective);
     // In float64: in float32 the rounding differences of summing in another order (~1e-4 of a gradient after the
@@ -712,11 +717,7 @@ TEST(Cli, TrainOnTwoProcessesGivesTheWeightsOfOneProcessWithTheSameGlobalBatch) 
 
 TEST(Cli, AKilledRankStopsTheWholeRunWithAResumableCheckpoint) {
   const std::string dir = temp_dir("nproc_kill");
-  std::filesystem::create_directories(dir + "/data/train");
-  for (int i = 0; i < 4; ++i) {
-    io::write_kitti_sceneflow(dir + "/data/train/00000" + std::to_string(i) + ".npz",
-                              labeled_pair(256, 60 + static_cast<std::uint64_t>(i)));
-  }
+  write_training_pairs(dir + "/data/train", 4, 60);
   const nlohmann::json config = {
       {"seed", 1},
       {"data",

@@ -15,7 +15,6 @@
 #include <future>
 #include <string>
 #include <thread>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <vector>
 
 #include "nn/small_model.hpp"
@@ -24,6 +23,7 @@
 #include "sceneflow/nn/flownet3d.hpp"
 #include "sceneflow/nn/shared_mlp.hpp"
 #include "sceneflow/train/step_losses.hpp"
+#include "support/error_message.hpp"
 
 namespace sceneflow::train {
 namespace {
@@ -34,21 +34,14 @@ using std::chrono::milliseconds;
 // Communicator.
 class World {
  public:
-  explicit World(milliseconds timeout = milliseconds(30000)) : timeout_(timeout) {
-    c10d::TCPStoreOptions options;
-    options.port = 0;
-    options.isServer = true;
-    options.waitWorkers = false;
-    options.timeout = timeout;
-    store_ = c10::make_intrusive<c10d::TCPStore>("127.0.0.1", options);
-  }
+  explicit World(milliseconds timeout = milliseconds(30000)) : timeout_(timeout), store_(timeout) {}
 
   DistributedOptions options(int rank, int size) const {
     DistributedOptions o;
     o.rank = rank;
     o.world_size = size;
     o.master_addr = "127.0.0.1";
-    o.master_port = store_->getPort();
+    o.master_port = store_.port();
     o.rank0_hosts_store = false;
     o.timeout = timeout_;
     return o;
@@ -69,7 +62,7 @@ class World {
 
  private:
   milliseconds timeout_;
-  c10::intrusive_ptr<c10d::TCPStore> store_;
+  LocalRendezvous store_;
 };
 
 double max_abs(const at::Tensor& a, const at::Tensor& b) { return (a - b).abs().max().item<double>(); }
@@ -362,15 +355,6 @@ class ScopedEnv {
   std::vector<std::pair<std::string, std::string>> saved_;
 };
 
-std::string config_error_key(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const core::ConfigError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(Distributed, EnvironmentIsReadAndCheckedLikeTorchDistributed) {
   {
     const ScopedEnv env;
@@ -390,25 +374,30 @@ TEST(Distributed, EnvironmentIsReadAndCheckedLikeTorchDistributed) {
     o = distributed_options_from_environment("node1:1234");
     EXPECT_EQ(o.master_addr, "node1");
     EXPECT_EQ(o.master_port, 1234);
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment("node1"); }).find("rendezvous"),
-              std::string::npos);
+    EXPECT_NE(
+        test::message_of<core::ConfigError>([] { distributed_options_from_environment("node1"); }).find("rendezvous"),
+        std::string::npos);
   }
   {
     const ScopedEnv env(Vars{{"WORLD_SIZE", "2"}, {"RANK", "2"}});
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("RANK"), std::string::npos);
+    EXPECT_NE(test::message_of<core::ConfigError>([] { distributed_options_from_environment(""); }).find("RANK"),
+              std::string::npos);
   }
   {
     const ScopedEnv env(Vars{{"WORLD_SIZE", "two"}, {"RANK", "0"}});
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"), std::string::npos);
+    EXPECT_NE(test::message_of<core::ConfigError>([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"),
+              std::string::npos);
   }
   {
     const ScopedEnv env(Vars{{"RANK", "0"}});
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"), std::string::npos);
+    EXPECT_NE(test::message_of<core::ConfigError>([] { distributed_options_from_environment(""); }).find("WORLD_SIZE"),
+              std::string::npos);
   }
   {
     const ScopedEnv env;
-    EXPECT_NE(config_error_key([] { distributed_options_from_environment("h:1"); }).find("rendezvous"),
-              std::string::npos);
+    EXPECT_NE(
+        test::message_of<core::ConfigError>([] { distributed_options_from_environment("h:1"); }).find("rendezvous"),
+        std::string::npos);
   }
 }
 

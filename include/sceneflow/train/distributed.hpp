@@ -68,13 +68,12 @@ class Communicator : public nn::BatchNormSync {
   void sum(std::vector<double>& values) override;
   /// Element-wise sum over the ranks of a contiguous tensor, in place (blocking).
   void sum(at::Tensor& tensor);
-  /// Starts summing `tensor` in place; wait() completes it (in the order the sums were started).
+  /// Starts summing `tensor` in place; wait() completes it (in the order the sums were started). `what` names the
+  /// collective in a failure's message.
   class Pending;
-  std::unique_ptr<Pending> start_sum(at::Tensor& tensor);
+  std::unique_ptr<Pending> start_sum(at::Tensor& tensor, const char* what = "all-reduce");
   /// Replaces `values` on every rank by rank `root`'s values (same length on every rank).
   void broadcast(std::vector<double>& values, int root);
-  /// Waits until every rank has reached this call.
-  void barrier();
 
   const CommunicationStats& stats() const { return stats_; }
 
@@ -146,7 +145,23 @@ class GradientReducer {
   std::int64_t bytes_per_step_ = 0;
 };
 
-/// `sceneflow train --nproc N`: hosts the rendezvous store on a free port of 127.0.0.1 and runs `program` with
+/// c10d's TCP store hosted by this process on 127.0.0.1, on a free port the system picks: the rendezvous of ranks
+/// on this machine whose rank 0 does not host it (DistributedOptions::rank0_hosts_store false), as for the ranks
+/// run_local_ranks() starts. Throws core::Error when it cannot listen.
+class LocalRendezvous {
+ public:
+  explicit LocalRendezvous(std::chrono::milliseconds timeout);
+  ~LocalRendezvous();
+  LocalRendezvous(const LocalRendezvous&) = delete;
+  LocalRendezvous& operator=(const LocalRendezvous&) = delete;
+  int port() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// `sceneflow train --nproc N`: hosts the rendezvous store (LocalRendezvous) and runs `program` with
 /// `arguments` N times as child processes with RANK, LOCAL_RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT and
 /// SCENEFLOW_LAUNCHER_STORE=1 in their environment. When a rank fails (non-zero exit, a signal), the others are
 /// stopped (SIGTERM, then SIGKILL after `grace`); SIGINT/SIGTERM to the launcher are passed on. Returns 0 when

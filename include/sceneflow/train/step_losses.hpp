@@ -29,4 +29,7 @@ struct StepLosses {
 StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const ObjectiveConfig& objective,
                           const c10::Device& device, bool evaluate_all_terms = false);
 
+/// A scalar term's value, 0 for a term that was not computed (undefined).
+double term_value(const at::Tensor& term);
+
 }  // namespace sceneflow::train
