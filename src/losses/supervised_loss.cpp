@@ -1,8 +1,8 @@
 #include "sceneflow/losses/supervised_loss.hpp"
 
-#include <cmath>
-
 #include <ATen/ATen.h>
+
+#include <cmath>
 
 #include "tensor_checks.hpp"
 
@@ -54,6 +54,22 @@ at::Tensor berhu_loss(const at::Tensor& predicted, const at::Tensor& truth, doub
   const at::Tensor e = end_point_errors(predicted, truth);
   const at::Tensor quadratic = (e.pow(2) + c * c) / (2 * c);
   return masked_mean(at::where(e <= c, e, quadratic), predicted, mask);
+}
+
+at::Tensor motion_gate_loss(const at::Tensor& logit, const at::Tensor& truth, double threshold,
+                            const at::Tensor& mask) {
+  TORCH_CHECK(threshold > 0 && std::isfinite(threshold),
+              "motion_gate_loss: threshold must be a finite number > 0, got ", threshold);
+  detail::check_points(truth, "truth");
+  TORCH_CHECK(logit.defined() && logit.dim() == 2 && logit.size(0) == truth.size(0) && logit.size(1) == truth.size(1),
+              "logit: expected shape [B,N] = [", truth.size(0), ",", truth.size(1), "], got ",
+              logit.defined() ? logit.sizes() : at::IntArrayRef{});
+  TORCH_CHECK(logit.scalar_type() == truth.scalar_type() && logit.device() == truth.device(),
+              "logit: expected the dtype and device of truth");
+  const at::Tensor moving = truth.pow(2).sum(2).gt(threshold * threshold).to(logit.scalar_type());
+  // −m·log σ(z) − (1 − m)·log(1 − σ(z)) = softplus(z) − m·z.
+  const at::Tensor bce = at::softplus(logit) - moving * logit;
+  return masked_mean(bce, truth, mask);
 }
 
 }  // namespace sceneflow::losses

@@ -3,7 +3,6 @@
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
 
-
 namespace sceneflow::nn {
 namespace {
 
@@ -51,10 +50,12 @@ FlowNet3DImpl::FlowNet3DImpl(FlowNet3DOptions options) : options_(std::move(opti
   up3 = register_module("up3", SetUpConv(options_.up3(), u2, c1, m, eps));
   const std::int64_t u3 = options_.up3().mlp2().back();
   fp = register_module("fp", FeaturePropagation(options_.fp(), u3, options_.in_features(), m, eps));
-  fc1 = register_module("fc1", SharedMlp(SharedMlpOptions(options_.fp().back(), {options_.fc()})
-                                             .bn_momentum(m)
-                                             .bn_eps(eps)));
+  fc1 = register_module("fc1",
+                        SharedMlp(SharedMlpOptions(options_.fp().back(), {options_.fc()}).bn_momentum(m).bn_eps(eps)));
   fc2 = register_module("fc2", SharedMlp(SharedMlpOptions(options_.fc(), {3}).batch_norm(false).relu(false)));
+  if (options_.motion_gate()) {
+    gate = register_module("gate", SharedMlp(SharedMlpOptions(options_.fc(), {1}).batch_norm(false).relu(false)));
+  }
   reset_parameters(options_.init_seed());
 }
 
@@ -63,6 +64,11 @@ void FlowNet3DImpl::reset_parameters(std::uint64_t seed) {
   // Module order is fixed by construction, so the draw is reproducible.
   for (const auto& child : modules(/*include_self=*/false)) {
     if (auto* mlp = child->as<SharedMlpImpl>()) mlp->reset_parameters(generator);
+  }
+  if (gate) {
+    at::NoGradGuard no_grad;
+    gate->weight(0).zero_();
+    gate->bias(0).fill_(kGateOpenLogit);
   }
 }
 
@@ -75,6 +81,11 @@ void FlowNet3DImpl::set_bn_momentum(double momentum) {
 
 at::Tensor FlowNet3DImpl::forward(const at::Tensor& pos1, const at::Tensor& pos2, const at::Tensor& features1,
                                   const at::Tensor& features2) {
+  return forward_parts(pos1, pos2, features1, features2).flow;
+}
+
+FlowNet3DOutput FlowNet3DImpl::forward_parts(const at::Tensor& pos1, const at::Tensor& pos2,
+                                             const at::Tensor& features1, const at::Tensor& features2) {
   const std::int64_t min_points = options_.sa1().npoint();
   check_cloud(pos1, "pos1", min_points);
   check_cloud(pos2, "pos2", min_points);
@@ -116,7 +127,14 @@ at::Tensor FlowNet3DImpl::forward(const at::Tensor& pos1, const at::Tensor& pos2
 
   const std::int64_t batch = xyz1.size(0), n1 = xyz1.size(1);
   const at::Tensor rows = f0.reshape({batch * n1, f0.size(2)});
-  return fc2->forward(fc1->forward(rows)).view({batch, n1, 3});
+  const at::Tensor hidden = fc1->forward(rows);
+  FlowNet3DOutput out;
+  out.flow = fc2->forward(hidden).view({batch, n1, 3});
+  if (gate) {
+    out.gate_logit = gate->forward(hidden).view({batch, n1});
+    out.flow = out.flow * at::sigmoid(out.gate_logit).unsqueeze(2);
+  }
+  return out;
 }
 
 }  // namespace sceneflow::nn

@@ -27,8 +27,8 @@ void check_channels(const std::vector<std::int64_t>& mlp, const std::string& key
   if (mlp.empty() && !allow_empty) throw core::ConfigError(key, "must list at least one layer width");
   for (std::size_t i = 0; i < mlp.size(); ++i) {
     if (mlp[i] < 1) {
-      throw core::ConfigError(key, "layer " + std::to_string(i) + " has width " + std::to_string(mlp[i]) +
-                                       "; widths must be >= 1");
+      throw core::ConfigError(
+          key, "layer " + std::to_string(i) + " has width " + std::to_string(mlp[i]) + "; widths must be >= 1");
     }
   }
 }
@@ -87,8 +87,8 @@ void read(const json& j, const char* name, T& out, const std::string& prefix) {
 }
 
 json set_conv_json(const SetConvOptions& o) {
-  return json{{"npoint", o.npoint()}, {"radius", o.radius()}, {"nsample", o.nsample()},
-              {"mlp", o.mlp()}, {"knn", o.knn()}};
+  return json{
+      {"npoint", o.npoint()}, {"radius", o.radius()}, {"nsample", o.nsample()}, {"mlp", o.mlp()}, {"knn", o.knn()}};
 }
 
 void read_set_conv(const json& j, SetConvOptions& o, const std::string& prefix) {
@@ -101,8 +101,7 @@ void read_set_conv(const json& j, SetConvOptions& o, const std::string& prefix) 
 }
 
 json up_json(const SetUpConvOptions& o) {
-  return json{{"radius", o.radius()}, {"nsample", o.nsample()}, {"knn", o.knn()},
-              {"mlp", o.mlp()}, {"mlp2", o.mlp2()}};
+  return json{{"radius", o.radius()}, {"nsample", o.nsample()}, {"knn", o.knn()}, {"mlp", o.mlp()}, {"mlp2", o.mlp2()}};
 }
 
 void read_up(const json& j, SetUpConvOptions& o, const std::string& prefix) {
@@ -170,6 +169,8 @@ nlohmann::json flownet3d_options_to_json(const FlowNet3DOptions& o) {
   j["bn_momentum"] = o.bn_momentum();
   j["bn_eps"] = o.bn_eps();
   j["init_seed"] = o.init_seed();
+  // Written only when set, so the files of ungated models are unchanged.
+  if (o.motion_gate()) j["motion_gate"] = true;
   return j;
 }
 
@@ -177,8 +178,8 @@ FlowNet3DOptions flownet3d_options_from_json(const nlohmann::json& j, const std:
   FlowNet3DOptions o;
   const std::string p = prefix.empty() ? std::string() : prefix + ".";
   core::reject_unknown_keys(j,
-                            {"in_features", "sa1", "sa2", "flow_embedding", "sa3", "sa4", "up1", "up2", "up3",
-                             "fp", "fc", "bn_momentum", "bn_eps", "init_seed"},
+                            {"in_features", "sa1", "sa2", "flow_embedding", "sa3", "sa4", "up1", "up2", "up3", "fp",
+                             "fc", "bn_momentum", "bn_eps", "init_seed", "motion_gate"},
                             prefix);
   const std::string base = prefix;
   auto sub = [&](const char* name) { return p + name; };
@@ -204,6 +205,7 @@ FlowNet3DOptions flownet3d_options_from_json(const nlohmann::json& j, const std:
   read(j, "bn_momentum", o.bn_momentum(), base);
   read(j, "bn_eps", o.bn_eps(), base);
   read(j, "init_seed", o.init_seed(), base);
+  read(j, "motion_gate", o.motion_gate(), base);
   o.validate(prefix);
   return o;
 }

@@ -45,8 +45,21 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   const at::Tensor mask = batch.labeled.defined()
                               ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
                               : at::Tensor();
-  const losses::FlowFunction g = [&model](const at::Tensor& from, const at::Tensor& to) {
-    return model->forward(from, to);
+  // The gate's logits of the first pass (the forward one, X to Y), for the gate term.
+  at::Tensor gate_logit;
+  const losses::FlowFunction g = [&model, &gate_logit](const at::Tensor& from, const at::Tensor& to) {
+    nn::FlowNet3DOutput parts = model->forward_parts(from, to);
+    if (!gate_logit.defined()) gate_logit = parts.gate_logit;
+    return parts.flow;
+  };
+  const bool want_gate = objective.w_gate > 0;
+  if (want_gate && !model->options().motion_gate()) {
+    throw core::ConfigError("objective.w_gate", "the model has no motion gate (set model.motion_gate)");
+  }
+  const auto add_gate_term = [&](StepLosses& out) {
+    if (!want_gate || !truth.defined()) return;
+    out.gate = shared(losses::motion_gate_loss(gate_logit, truth, objective.gate_threshold, mask), batch.labeled_share);
+    out.total = out.total + out.gate * objective.w_gate;
   };
   StepLosses out;
   if (objective.type == ObjectiveType::kSupervised) {
@@ -54,6 +67,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
     out.flow = g(pos1, pos2);
     out.supervised = shared(supervised_term(objective, out.flow, truth, mask), batch.labeled_share);
     out.total = out.supervised;
+    add_gate_term(out);
     if (evaluate_all_terms) {
       losses::SelfSupervisedLossOptions report = objective.self_supervised;
       report.evaluate_all_terms = true;
@@ -75,6 +89,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
     out.supervised = shared(supervised_term(objective, out.flow, truth, mask), batch.labeled_share);
     if (objective.type == ObjectiveType::kMixed) {
       out.total = out.total + out.supervised * objective.w_supervised;
+      add_gate_term(out);
     } else {
       out.supervised = out.supervised.detach();
     }

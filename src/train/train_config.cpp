@@ -190,6 +190,8 @@ ObjectiveConfig read_objective(const json& j) {
   r.read("lambda", o.self_supervised.lambda);
   r.read("flip_prob", o.flip_prob);
   r.read("w_supervised", o.w_supervised);
+  r.read("w_gate", o.w_gate);
+  r.read("gate_threshold", o.gate_threshold);
   r.finish();
   o.type = parse_objective_type(type, "objective.type");
   o.supervised_loss = parse_supervised_loss(supervised_loss, "objective.supervised_loss");
@@ -197,6 +199,13 @@ ObjectiveConfig read_objective(const json& j) {
   if (o.type != ObjectiveType::kSupervised) o.self_supervised.validate("objective");
   detail::require_unit_interval("objective.flip_prob", o.flip_prob);
   if (o.type == ObjectiveType::kMixed) detail::require_positive("objective.w_supervised", o.w_supervised);
+  if (!(o.w_gate >= 0) || !std::isfinite(o.w_gate)) {
+    throw core::ConfigError("objective.w_gate", fmt::format("must be a finite number >= 0, got {}", o.w_gate));
+  }
+  if (o.w_gate > 0 && !o.uses_labels()) {
+    throw core::ConfigError("objective.w_gate", "the gate term needs labels: use a supervised or mixed objective");
+  }
+  detail::require_positive("objective.gate_threshold", o.gate_threshold);
   return o;
 }
 
@@ -344,7 +353,9 @@ json train_config_to_json(const TrainConfig& c) {
                     {"w_cycle", ss.w_cycle},
                     {"lambda", ss.lambda},
                     {"flip_prob", c.objective.flip_prob},
-                    {"w_supervised", c.objective.w_supervised}};
+                    {"w_supervised", c.objective.w_supervised},
+                    {"w_gate", c.objective.w_gate},
+                    {"gate_threshold", c.objective.gate_threshold}};
   const auto& o = c.optim;
   json optim = {{"lr", o.lr},
                 {"beta1", o.beta1},

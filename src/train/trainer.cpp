@@ -77,7 +77,8 @@ json value_at(const json& j, const std::string& dotted) {
 
 // A resumed run may change only what does not alter the sequence of states.
 void check_resume_config(const json& stored, const json& given) {
-  json a = stored, b = given;
+  // The stored config read and written again, so that keys added since it was written compare as defaults.
+  json a = train_config_to_json(train_config_from_json(stored)), b = given;
   if (!b.contains("model")) a.erase("model");  // the stored model options stand in for a missing section
   for (json* j : {&a, &b}) {
     for (const char* key : {"steps", "log_every", "val_every", "checkpoint_every"}) (*j)["schedule"].erase(key);
@@ -90,6 +91,24 @@ void check_resume_config(const json& stored, const json& given) {
                                            "checkpoint_every and data.workers/cache_size",
                                            value_at(stored, d).dump(), value_at(given, d).dump()));
   }
+}
+
+// A gated copy of an ungated model (same shape otherwise): every weight and buffer copied, the gate new. Shapes
+// that differ otherwise are left for the caller's structural check to report.
+nn::FlowNet3D with_new_motion_gate(const nn::FlowNet3D& from) {
+  nn::FlowNet3DOptions options = from->options();
+  options.motion_gate(true);
+  nn::FlowNet3D gated(options);
+  at::NoGradGuard no_grad;
+  const auto params = from->named_parameters(true);
+  for (auto& p : gated->named_parameters(true)) {
+    if (const at::Tensor* source = params.find(p.key())) p.value().copy_(*source);
+  }
+  const auto buffers = from->named_buffers(true);
+  for (auto& b : gated->named_buffers(true)) {
+    if (const at::Tensor* source = buffers.find(b.key())) b.value().copy_(*source);
+  }
+  return gated;
 }
 
 bool parameters_finite(const nn::FlowNet3D& model) {
@@ -280,6 +299,12 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   nn::FlowNet3D model{nullptr};
   if (!options.init_model.empty()) {
     model = nn::load_model(options.init_model);
+    if (config.model && config.model->motion_gate() && !model->options().motion_gate()) {
+      model = with_new_motion_gate(model);
+      if (root)
+        fmt::print(stderr, "{}: a new motion gate is added to its weights (open: sigmoid({}))\n", options.init_model,
+                   nn::FlowNet3DImpl::kGateOpenLogit);
+    }
     if (config.model) {
       const json want = structural(*config.model), have = structural(model->options());
       const std::string d = first_difference(want, have, "model");
@@ -303,6 +328,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       at::NoGradGuard no_grad;
       for (auto& p : model->fc2->parameters()) p.zero_();
     }
+  }
+  if (config.objective.w_gate > 0 && !config.model->motion_gate()) {
+    throw core::ConfigError("objective.w_gate", "the model has no motion gate (set model.motion_gate)");
   }
   if (config.model->sa1().npoint() > config.data.num_points) {
     throw core::ConfigError("data.num_points", fmt::format("must be >= the model's sa1.npoint ({}), got {}",
@@ -429,15 +457,17 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     // The step's loss terms: in a data-parallel run each rank holds its share, and the sum is the global batch's
     // (so a non-finite term on any rank stops every rank at the same step).
     std::vector<double> values = {losses.total.item<double>(), term_value(losses.supervised), term_value(losses.nn),
-                                  term_value(losses.cycle)};
+                                  term_value(losses.cycle), term_value(losses.gate)};
     if (comm != nullptr) comm->sum(values);
     const double loss_value = values[0];
     const bool has_supervised = config.objective.type == ObjectiveType::kSupervised ||
                                 (config.objective.type == ObjectiveType::kMixed && batch.global_labeled);
     const bool has_self_supervised = config.objective.type != ObjectiveType::kSupervised;
-    const std::vector<std::tuple<const char*, bool, double>> terms = {{"supervised", has_supervised, values[1]},
-                                                                      {"nn", has_self_supervised, values[2]},
-                                                                      {"cycle", has_self_supervised, values[3]}};
+    const std::vector<std::tuple<const char*, bool, double>> terms = {
+        {"supervised", has_supervised, values[1]},
+        {"nn", has_self_supervised, values[2]},
+        {"cycle", has_self_supervised, values[3]},
+        {"gate", has_supervised && config.objective.w_gate > 0, values[4]}};
     if (!std::isfinite(loss_value)) {
       std::string text;
       for (const auto& [name, present, value] : terms) {

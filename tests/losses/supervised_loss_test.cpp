@@ -51,6 +51,37 @@ TEST(SupervisedLoss, RejectsMismatchedShapesNamingTheArgument) {
   EXPECT_NE(bad_mask.find("mask: expected shape [B,N]"), std::string::npos) << bad_mask;
 }
 
+TEST(MotionGateLoss, IsTheCrossEntropyAgainstWhetherThePointMoves) {
+  // Flows of norm 0, 0.1 and 0.02 against a 0.05 m threshold: moving = 0, 1, 0. Logits 0, 2, -1:
+  // -log(1 - sigmoid(0)) = log 2, -log sigmoid(2) = log(1 + e^-2), -log(1 - sigmoid(-1)) = log(1 + e^-1).
+  const at::Tensor truth = at::tensor({0., 0., 0., 0., 0.06, 0.08, 0.02, 0., 0.}, at::kDouble).view({1, 3, 3});
+  const at::Tensor logit = at::tensor({0., 2., -1.}, at::kDouble).view({1, 3});
+  const double l0 = std::log(2.0), l1 = std::log1p(std::exp(-2.0)), l2 = std::log1p(std::exp(-1.0));
+  EXPECT_NEAR(motion_gate_loss(logit, truth, 0.05).item<double>(), (l0 + l1 + l2) / 3, 1e-12);
+  const at::Tensor mask = at::tensor({1, 1, 0}, at::kInt).view({1, 3});
+  EXPECT_NEAR(motion_gate_loss(logit, truth, 0.05, mask).item<double>(), (l0 + l1) / 2, 1e-12);
+  // A threshold above 0.1 m makes every point static: -log(1 - sigmoid(2)) = log(1 + e^2).
+  EXPECT_NEAR(motion_gate_loss(logit, truth, 0.2).item<double>(), (l0 + std::log1p(std::exp(2.0)) + l2) / 3, 1e-12);
+  // Stable far out: a confident right answer costs nothing, a confident wrong one its logit.
+  const at::Tensor far = at::tensor({-200., 200., 200.}, at::kDouble).view({1, 3});
+  EXPECT_NEAR(motion_gate_loss(far, truth, 0.05, mask).item<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(motion_gate_loss(far, truth, 0.05).item<double>(), 200.0 / 3, 1e-9);
+}
+
+TEST(MotionGateLoss, GradientMatchesCentralDifferencesAndBadInputsAreNamed) {
+  const at::Tensor truth = test::uniform_features(2, 5, 3, 7, at::kDouble) * 0.2;
+  const auto result = test::numeric_gradcheck([&](const at::Tensor& z) { return motion_gate_loss(z, truth, 0.1); },
+                                              test::uniform_features(2, 5, 1, 8, at::kDouble).view({2, 5}) * 4);
+  EXPECT_LT(result.max_abs_error, 1e-8);
+  EXPECT_GT(result.max_abs_grad, 1e-3);
+  const std::string shape = test::error_message([] { motion_gate_loss(at::zeros({1, 4}), at::zeros({1, 5, 3}), 0.1); });
+  EXPECT_NE(shape.find("logit: expected shape [B,N] = [1,5]"), std::string::npos) << shape;
+  const std::string threshold = test::error_message([] {
+    motion_gate_loss(at::zeros({1, 4}), at::zeros({1, 4, 3}), 0);
+  });
+  EXPECT_NE(threshold.find("threshold must be a finite number > 0"), std::string::npos) << threshold;
+}
+
 TEST(EpeLoss, IsTheMeanEndPointError) {
   // Errors (1,2,2) and (0,0,1): norms 3 and 1 -> mean 2 (the squared form would give 5).
   const at::Tensor predicted = at::tensor({1.f, 2.f, 2.f, 0.f, 0.f, 1.f}).view({1, 2, 3});

@@ -64,6 +64,11 @@ TEST(FlowNet3DOptions, JsonRoundTripKeepsEveryValue) {
   EXPECT_EQ(back.up2().nsample(), 5);
   EXPECT_FALSE(back.up2().knn());
   EXPECT_EQ(back.init_seed(), 42u);
+  EXPECT_FALSE(j.contains("motion_gate"));  // written only when set: ungated model files are unchanged
+  o.motion_gate(true);
+  const json gated = o;
+  EXPECT_TRUE(gated.at("motion_gate").get<bool>());
+  EXPECT_TRUE(gated.get<nn::FlowNet3DOptions>().motion_gate());
 }
 
 TEST(FlowNet3DOptions, MissingKeysKeepDefaults) {
@@ -93,10 +98,12 @@ TEST(FlowNet3DOptions, InvalidValuesAreNamed) {
             0u);
   EXPECT_EQ(config_error(json{{"sa1", {{"mlp", json::array()}}}}), "model.sa1.mlp: must list at least one layer width");
   EXPECT_EQ(config_error(json{{"fp", {256, 0}}}), "model.fp: layer 1 has width 0; widths must be >= 1");
-  EXPECT_EQ(config_error(json{{"flow_embedding", {{"nsample", 0}}}}), "model.flow_embedding.nsample: must be >= 1, got 0");
+  EXPECT_EQ(config_error(json{{"flow_embedding", {{"nsample", 0}}}}),
+            "model.flow_embedding.nsample: must be >= 1, got 0");
   EXPECT_EQ(config_error(json{{"bn_momentum", 1.5}}).rfind("model.bn_momentum: must lie in [0, 1]", 0), 0u);
   EXPECT_EQ(config_error(json{{"in_features", -1}}), "model.in_features: must be >= 0, got -1");
-  EXPECT_EQ(config_error(json{{"up2", {{"mlp2", json::array()}}}}), "model.up2.mlp2: must list at least one layer width");
+  EXPECT_EQ(config_error(json{{"up2", {{"mlp2", json::array()}}}}),
+            "model.up2.mlp2: must list at least one layer width");
 }
 
 TEST(FlowNet3DOptions, UpConvFirstMlpMayBeEmpty) {

@@ -39,8 +39,8 @@ TEST(FlowNet3D, BatchOfOneEqualsTheSameItemInALargerBatchInEval) {
   const at::Tensor col1 = test::uniform_features(3, 70, 3, 5, at::kFloat);
   const at::Tensor col2 = test::uniform_features(3, 70, 3, 6, at::kFloat);
   const at::Tensor all = model->forward(pos1, pos2, col1, col2);
-  const at::Tensor one = model->forward(pos1.narrow(0, 1, 1), pos2.narrow(0, 1, 1), col1.narrow(0, 1, 1),
-                                        col2.narrow(0, 1, 1));
+  const at::Tensor one =
+      model->forward(pos1.narrow(0, 1, 1), pos2.narrow(0, 1, 1), col1.narrow(0, 1, 1), col2.narrow(0, 1, 1));
   EXPECT_EQ(one.sizes(), (at::IntArrayRef{1, 70, 3}));
   EXPECT_LT((all.narrow(0, 1, 1) - one).abs().max().item<double>(), 1e-5);
 }
@@ -117,6 +117,33 @@ TEST(FlowNet3D, EveryTrainedParameterReceivesAGradient) {
   for (const auto& item : model->named_parameters()) EXPECT_TRUE(item.value().requires_grad()) << item.key();
 }
 
+TEST(FlowNet3D, AMotionGateScalesTheUngatedFlowByTheSigmoidOfItsLogit) {
+  // The gate is drawn after every other layer, so a gated and an ungated model of one seed share those weights.
+  nn::FlowNet3D plain(test::small_options().init_seed(21));
+  nn::FlowNet3D gated(test::small_options().init_seed(21).motion_gate(true));
+  test::randomize_batch_norm(plain, 30);
+  test::randomize_batch_norm(gated, 30);
+  plain->eval();
+  gated->eval();
+  at::NoGradGuard no_grad;
+  const at::Tensor pos1 = test::uniform_cloud(2, 72, 22, at::kFloat, 4.0, 4.0, 1.0);
+  const at::Tensor pos2 = test::uniform_cloud(2, 72, 23, at::kFloat, 4.0, 4.0, 1.0);
+  const at::Tensor reference = plain->forward(pos1, pos2);
+  // A new gate is open and the same everywhere: sigmoid(3) of the ungated flow.
+  const nn::FlowNet3DOutput fresh = gated->forward_parts(pos1, pos2);
+  EXPECT_TRUE(at::allclose(fresh.gate_logit, at::full({2, 72}, 3.0f)));
+  EXPECT_LT((fresh.flow - reference / (1 + std::exp(-3.0))).abs().max().item<double>(), 1e-6);
+  // A trained gate differs from point to point; the flow is still the ungated one times sigmoid(logit).
+  at::manual_seed(24);
+  gated->gate->weight(0).uniform_(-8, 8);
+  const nn::FlowNet3DOutput parts = gated->forward_parts(pos1, pos2);
+  EXPECT_GT((parts.gate_logit.max() - parts.gate_logit.min()).item<double>(), 0.5);
+  EXPECT_LT((parts.flow - reference * at::sigmoid(parts.gate_logit).unsqueeze(2)).abs().max().item<double>(), 1e-6);
+  EXPECT_TRUE(at::equal(gated->forward(pos1, pos2), parts.flow));
+  // Ungated models report no logits.
+  EXPECT_FALSE(plain->forward_parts(pos1, pos2).gate_logit.defined());
+}
+
 TEST(FlowNet3D, InitialisationFollowsTheSeed) {
   nn::FlowNet3D a(test::small_options().init_seed(3));
   nn::FlowNet3D b(test::small_options().init_seed(3));
@@ -131,17 +158,24 @@ TEST(FlowNet3D, InitialisationFollowsTheSeed) {
 TEST(FlowNet3D, RejectsBadInputsWithClearMessages) {
   nn::FlowNet3D model(test::small_options());
   const at::Tensor good = test::uniform_cloud(1, 64, 14, at::kFloat, 4.0, 4.0, 1.0);
-  EXPECT_NE(torch_error([&] { model->forward(good.view({64, 3}), good); }).find("pos1 must be [B,N,3]"),
+  EXPECT_NE(torch_error([&] {
+              model->forward(good.view({64, 3}), good);
+            }).find("pos1 must be [B,N,3]"),
             std::string::npos);
-  EXPECT_NE(torch_error([&] { model->forward(good, good.narrow(1, 0, 30)); })
-                .find("pos2 has 30 points per cloud but the model samples sa1.npoint = 64"),
+  EXPECT_NE(torch_error([&] {
+              model->forward(good, good.narrow(1, 0, 30));
+            }).find("pos2 has 30 points per cloud but the model samples sa1.npoint = 64"),
             std::string::npos);
   at::Tensor nan = good.clone();
   nan[0][5][1] = std::nan("");
   EXPECT_NE(torch_error([&] { model->forward(nan, good); }).find("pos1 contains NaN"), std::string::npos);
-  EXPECT_NE(torch_error([&] { model->forward(good, at::cat({good, good}, 0)); }).find("same batch size"),
+  EXPECT_NE(torch_error([&] {
+              model->forward(good, at::cat({good, good}, 0));
+            }).find("same batch size"),
             std::string::npos);
-  EXPECT_NE(torch_error([&] { model->forward(good, good, at::zeros({1, 64, 2})); }).find("features1 must be [1,64,3]"),
+  EXPECT_NE(torch_error([&] {
+              model->forward(good, good, at::zeros({1, 64, 2}));
+            }).find("features1 must be [1,64,3]"),
             std::string::npos);
   EXPECT_NE(torch_error([&] { model->forward(good.to(at::kInt), good); }).find("float32 or float64"),
             std::string::npos);

@@ -263,6 +263,54 @@ TEST(Trainer, StageInitialisationStartsFromTheGivenModel) {
   EXPECT_TRUE(at::allclose(after[0], before[0], 0, 1e-6));
 }
 
+TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGateTerm) {
+  const test::TempDir dir("gate");
+  test::write_pairs(dir.path() / "pairs", 4, 80, 121);
+  nn::FlowNet3D pretrained(test::small_options().init_seed(78));
+  nn::save_model(pretrained, dir.str("pre.pt"));
+  json config = test::small_config(dir.str("pairs"), "supervised");
+  config["model"] = nn::flownet3d_options_to_json(test::small_options().init_seed(78).motion_gate(true));
+  config["objective"]["w_gate"] = 0.5;
+  config["optim"]["lr"] = 1e-12;  // the weights barely move: they must be the pre-trained ones
+  config["schedule"]["steps"] = 2;
+  TrainRunOptions options = run_options(dir.str("run"));
+  options.init_model = dir.str("pre.pt");
+  run_training(config, options);
+
+  nn::FlowNet3D trained = nn::load_model(dir.str("run") + "/model-last.pt");
+  ASSERT_TRUE(trained->options().motion_gate());
+  const auto before = pretrained->named_parameters(true);
+  std::size_t copied = 0;
+  for (const auto& p : trained->named_parameters(true)) {
+    if (p.key().rfind("gate.", 0) == 0) {
+      EXPECT_NEAR(p.value().abs().max().item<double>(), p.key() == "gate.conv0_bias" ? 3.0 : 0.0, 1e-6) << p.key();
+      continue;
+    }
+    ASSERT_NE(before.find(p.key()), nullptr) << p.key();
+    EXPECT_TRUE(at::allclose(p.value(), before[p.key()], 0, 1e-6)) << p.key();
+    ++copied;
+  }
+  EXPECT_EQ(copied, pretrained->parameters().size());
+  // The gate term is logged and is part of the loss: supervised + 0.5 · gate.
+  const auto log = read_log(dir.str("run"), "train");
+  ASSERT_EQ(log.size(), 2u);
+  for (const auto& r : log) {
+    ASSERT_TRUE(r.contains("gate"));
+    EXPECT_GT(r.at("gate").get<double>(), 0.0);
+    EXPECT_NEAR(r.at("loss").get<double>(), r.at("supervised").get<double>() + 0.5 * r.at("gate").get<double>(), 1e-5);
+  }
+
+  // A gate term without a gate, or without labels, is refused before any step.
+  json no_gate = test::small_config(dir.str("pairs"), "supervised");
+  no_gate["objective"]["w_gate"] = 1.0;
+  EXPECT_EQ(error_of(no_gate, run_options(dir.str("r2"))),
+            "objective.w_gate: the model has no motion gate (set model.motion_gate)");
+  json unlabeled = test::small_config(dir.str("pairs"), "self_supervised");
+  unlabeled["objective"]["w_gate"] = 1.0;
+  EXPECT_EQ(error_of(unlabeled, run_options(dir.str("r3"))),
+            "objective.w_gate: the gate term needs labels: use a supervised or mixed objective");
+}
+
 TEST(Trainer, ProblemsAreReportedBeforeAnyStepNamingThePathOrKey) {
   const test::TempDir dir("preflight");
   test::write_sequences(dir.path() / "seqs", 1, 3, 80, 101);

@@ -22,4 +22,11 @@ at::Tensor epe_loss(const at::Tensor& predicted, const at::Tensor& truth, const 
 /// squared error, in proportion to the error, so large motions are learned first. c > 0 in metres.
 at::Tensor berhu_loss(const at::Tensor& predicted, const at::Tensor& truth, double c, const at::Tensor& mask = {});
 
+/// The motion gate's term: mean over points of the binary cross-entropy between sigmoid(logit_i) and
+/// m_i = [||d*_i|| > threshold], i.e. −m_i·log σ(logit_i) − (1 − m_i)·log(1 − σ(logit_i)), computed from the
+/// logits (stable for any logit). logit: [B,N]; truth: [B,N,3] of the same dtype and device; mask as above;
+/// threshold > 0 in metres.
+at::Tensor motion_gate_loss(const at::Tensor& logit, const at::Tensor& truth, double threshold,
+                            const at::Tensor& mask = {});
+
 }  // namespace sceneflow::losses

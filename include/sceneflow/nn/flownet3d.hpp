@@ -15,6 +15,13 @@
 
 namespace sceneflow::nn {
 
+/// The output of FlowNet3DImpl::forward_parts.
+struct FlowNet3DOutput {
+  at::Tensor flow;  ///< [B,N1,3], gated when the model has a motion gate
+  at::Tensor
+      gate_logit;  ///< [B,N1] logit of the motion gate (sigmoid = the factor the flow got); undefined without one
+};
+
 class FlowNet3DImpl : public torch::nn::Module {
  public:
   /// Validates `options` (core::ConfigError naming the key) and initialises the weights from
@@ -27,7 +34,12 @@ class FlowNet3DImpl : public torch::nn::Module {
   at::Tensor forward(const at::Tensor& pos1, const at::Tensor& pos2, const at::Tensor& features1 = {},
                      const at::Tensor& features2 = {});
 
-  /// Re-draws every weight (Xavier uniform, zero biases, identity batch norm) from `seed`.
+  /// forward() that also returns the motion gate's logits (for the objective's gate term).
+  FlowNet3DOutput forward_parts(const at::Tensor& pos1, const at::Tensor& pos2, const at::Tensor& features1 = {},
+                                const at::Tensor& features2 = {});
+
+  /// Re-draws every weight (Xavier uniform, zero biases, identity batch norm) from `seed`. The motion gate, if
+  /// any, starts open and equal for every point: zero weights, bias kGateOpenLogit.
   void reset_parameters(std::uint64_t seed);
 
   /// Batch-norm momentum of every layer from now on (PyTorch convention; see original_bn_momentum()).
@@ -40,8 +52,12 @@ class FlowNet3DImpl : public torch::nn::Module {
   SetConv sa3{nullptr}, sa4{nullptr};
   SetUpConv up1{nullptr}, up2{nullptr}, up3{nullptr};
   FeaturePropagation fp{nullptr};
-  SharedMlp fc1{nullptr};  ///< conv fc + BN + ReLU
-  SharedMlp fc2{nullptr};  ///< conv 3, no BN, no activation
+  SharedMlp fc1{nullptr};   ///< conv fc + BN + ReLU
+  SharedMlp fc2{nullptr};   ///< conv 3, no BN, no activation
+  SharedMlp gate{nullptr};  ///< with options.motion_gate: conv 1 on fc1's output, no BN, no activation
+
+  /// The gate's initial logit: sigmoid(3) = 0.95, so a new gate starts by passing the flow almost unchanged.
+  static constexpr double kGateOpenLogit = 3.0;
 
  private:
   FlowNet3DOptions options_;

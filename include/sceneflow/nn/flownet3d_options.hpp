@@ -73,6 +73,11 @@ struct FlowNet3DOptions {
   TORCH_ARG(double, bn_eps) = 1e-3;
   /// Seed of the Xavier-uniform weight initialisation.
   TORCH_ARG(std::uint64_t, init_seed) = 0;
+  /// Not in the original. A motion gate: a second output layer beside the 3-channel one gives each point a
+  /// logit, and the flow is the 3-channel output times its sigmoid, so a point can be given exactly no motion.
+  /// Meant for residual flow after ego-motion compensation, where most points do not move; trained by the
+  /// objective's gate term (objective.w_gate).
+  TORCH_ARG(bool, motion_gate) = false;
 
  public:
   /// Throws core::ConfigError naming the first invalid key ("model.sa2.npoint: ...").

@@ -17,12 +17,14 @@ struct StepLosses {
   at::Tensor supervised;  ///< Eq. 1 over the labeled slots
   at::Tensor nn;          ///< Eq. 2
   at::Tensor cycle;       ///< Eq. 3, anchored unless λ = 1
+  at::Tensor gate;        ///< the motion gate's term over the labeled slots (objective.w_gate > 0)
   at::Tensor flow;        ///< forward flow [B,N,3]
 };
 
 /// supervised:      total = L_gt(g(X,Y), d*)                 (batch.flow required)
 /// self_supervised: total = w_nn·L_NN + w_cycle·L_cycle       (labels never looked at)
 /// mixed:           total = w_nn·L_NN + w_cycle·L_cycle + w_supervised·L_gt over the labeled slots
+/// and, with objective.w_gate > 0, + w_gate·(the motion gate's cross-entropy over the labeled slots).
 /// With `evaluate_all_terms` every term the batch allows is computed (validation reports), the ones outside
 /// the objective detached. The model runs in whatever mode (train/eval) and grad mode the caller set; the
 /// batch is moved to `device`. Every term is scaled by the batch's share (a no-op in a single process).

@@ -12,7 +12,8 @@
 ///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
 ///     "init": {"zero_head": false},
-///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1, "lambda": 0.5, "flip_prob": 0.5,
+///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1, "lambda": 0.5,
+///     "flip_prob": 0.5,
 ///                   "w_supervised": 1},
 ///     "optim": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0, "grad_clip": 0,
 ///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0},
@@ -145,6 +146,11 @@ struct ObjectiveConfig {
   /// their labels only (a labeled pair has no ground truth for the reverse direction).
   double flip_prob = 0.5;
   double w_supervised = 1.0;  ///< mixed objective: weight of the supervised term
+  /// Weight of the motion-gate term (a model with model.motion_gate; supervised or mixed objective): the
+  /// binary cross-entropy of each labeled point's gate against "it moves", ||d*|| > gate_threshold. On
+  /// ego-compensated pairs d* is the residual, so the gate learns which points move with the world.
+  double w_gate = 0.0;
+  double gate_threshold = 0.05;  ///< m
 
   bool uses_labels() const { return type != ObjectiveType::kSelfSupervised; }
 };
