@@ -131,7 +131,7 @@ FlowNet3DOutput FlowNet3DImpl::forward_parts(const at::Tensor& pos1, const at::T
   FlowNet3DOutput out;
   out.flow = fc2->forward(hidden).view({batch, n1, 3});
   if (gate) {
-    out.gate_logit = gate->forward(hidden).view({batch, n1});
+    out.gate_logit = gate->forward(gate_shapes_features_ ? hidden : hidden.detach()).view({batch, n1});
     out.flow = out.flow * at::sigmoid(out.gate_logit).unsqueeze(2);
   }
   return out;

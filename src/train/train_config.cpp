@@ -192,6 +192,7 @@ ObjectiveConfig read_objective(const json& j) {
   r.read("w_supervised", o.w_supervised);
   r.read("w_gate", o.w_gate);
   r.read("gate_threshold", o.gate_threshold);
+  r.read("gate_shapes_features", o.gate_shapes_features);
   r.finish();
   o.type = parse_objective_type(type, "objective.type");
   o.supervised_loss = parse_supervised_loss(supervised_loss, "objective.supervised_loss");
@@ -355,7 +356,8 @@ json train_config_to_json(const TrainConfig& c) {
                     {"flip_prob", c.objective.flip_prob},
                     {"w_supervised", c.objective.w_supervised},
                     {"w_gate", c.objective.w_gate},
-                    {"gate_threshold", c.objective.gate_threshold}};
+                    {"gate_threshold", c.objective.gate_threshold},
+                    {"gate_shapes_features", c.objective.gate_shapes_features}};
   const auto& o = c.optim;
   json optim = {{"lr", o.lr},
                 {"beta1", o.beta1},

@@ -336,6 +336,7 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     throw core::ConfigError("data.num_points", fmt::format("must be >= the model's sa1.npoint ({}), got {}",
                                                            config.model->sa1().npoint(), config.data.num_points));
   }
+  model->set_gate_shapes_features(config.objective.gate_shapes_features);
   config_json = train_config_to_json(config);
 
   // 3. Data, checked before any step.

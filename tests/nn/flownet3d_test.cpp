@@ -144,6 +144,26 @@ TEST(FlowNet3D, AMotionGateScalesTheUngatedFlowByTheSigmoidOfItsLogit) {
   EXPECT_FALSE(plain->forward_parts(pos1, pos2).gate_logit.defined());
 }
 
+TEST(FlowNet3D, TheGateTrainsOnDetachedFeaturesUnlessToldToShapeThem) {
+  nn::FlowNet3D model(test::small_options().motion_gate(true));
+  model->train();
+  const at::Tensor pos1 = test::uniform_cloud(2, 72, 25, at::kFloat, 4.0, 4.0, 1.0);
+  const at::Tensor pos2 = pos1 + 0.1;
+  {
+    at::NoGradGuard no_grad;
+    at::manual_seed(26);
+    model->gate->weight(0).uniform_(-1, 1);  // a new gate's zero weights would pass no gradient back at all
+  }
+  for (const bool shapes : {false, true}) {
+    model->set_gate_shapes_features(shapes);
+    model->zero_grad();
+    model->forward_parts(pos1, pos2).gate_logit.sum().backward();
+    EXPECT_TRUE(model->gate->weight(0).grad().defined());
+    const at::Tensor& trunk = model->fc1->weight(0).grad();
+    EXPECT_EQ(trunk.defined() && trunk.abs().sum().item<double>() > 0, shapes);
+  }
+}
+
 TEST(FlowNet3D, InitialisationFollowsTheSeed) {
   nn::FlowNet3D a(test::small_options().init_seed(3));
   nn::FlowNet3D b(test::small_options().init_seed(3));

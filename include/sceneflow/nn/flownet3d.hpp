@@ -45,6 +45,10 @@ class FlowNet3DImpl : public torch::nn::Module {
   /// Batch-norm momentum of every layer from now on (PyTorch convention; see original_bn_momentum()).
   void set_bn_momentum(double momentum);
 
+  /// Whether the motion gate's gradient reaches the shared features (training only). Off by default: the gate
+  /// reads fc1's features detached, so that its cross-entropy does not reshape what the flow is computed from.
+  void set_gate_shapes_features(bool on) { gate_shapes_features_ = on; }
+
   const FlowNet3DOptions& options() const { return options_; }
 
   SetConv sa1{nullptr}, sa2{nullptr};
@@ -61,6 +65,7 @@ class FlowNet3DImpl : public torch::nn::Module {
 
  private:
   FlowNet3DOptions options_;
+  bool gate_shapes_features_ = false;
 };
 TORCH_MODULE(FlowNet3D);
 

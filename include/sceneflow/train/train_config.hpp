@@ -151,6 +151,9 @@ struct ObjectiveConfig {
   /// ego-compensated pairs d* is the residual, so the gate learns which points move with the world.
   double w_gate = 0.0;
   double gate_threshold = 0.05;  ///< m
+  /// Let the gate's gradients (of its own term and of the gated flow) reach the features it shares with the
+  /// flow; off, the gate is trained on detached features (nn::FlowNet3DImpl::set_gate_shapes_features).
+  bool gate_shapes_features = false;
 
   bool uses_labels() const { return type != ObjectiveType::kSelfSupervised; }
 };
