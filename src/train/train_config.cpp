@@ -222,7 +222,9 @@ OptimConfig read_optim(const json& j) {
   r.read("lr_decay", o.lr_decay);
   r.read("lr_decay_every", o.lr_decay_every);
   r.read("lr_min", o.lr_min);
+  r.read("gate_lr_scale", o.gate_lr_scale);
   r.finish();
+  detail::require_positive("optim.gate_lr_scale", o.gate_lr_scale);
   detail::require_positive("optim.lr", o.lr);
   for (const auto& [key, value] : {std::pair{"optim.beta1", o.beta1}, std::pair{"optim.beta2", o.beta2}}) {
     if (!(value >= 0 && value < 1)) throw core::ConfigError(key, fmt::format("must lie in [0,1), got {}", value));
@@ -367,7 +369,8 @@ json train_config_to_json(const TrainConfig& c) {
                 {"grad_clip", o.grad_clip},
                 {"lr_decay", o.lr_decay},
                 {"lr_decay_every", o.lr_decay_every},
-                {"lr_min", o.lr_min}};
+                {"lr_min", o.lr_min},
+                {"gate_lr_scale", o.gate_lr_scale}};
   const auto& s = c.schedule;
   json schedule = {{"steps", s.steps},
                    {"batch_size", s.batch_size},

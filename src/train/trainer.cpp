@@ -357,10 +357,23 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   // 4. Optimiser and state.
   model->to(device, config.precision == Precision::kFloat64 ? at::kDouble : at::kFloat);
   model->train();
-  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(config.optim.lr)
-                                                   .betas({config.optim.beta1, config.optim.beta2})
-                                                   .eps(config.optim.eps)
-                                                   .weight_decay(config.optim.weight_decay));
+  const auto adam_options = [&config](double lr) {
+    return std::make_unique<torch::optim::AdamOptions>(torch::optim::AdamOptions(lr)
+                                                           .betas({config.optim.beta1, config.optim.beta2})
+                                                           .eps(config.optim.eps)
+                                                           .weight_decay(config.optim.weight_decay));
+  };
+  // One group for the network, and a second one for a motion gate (its own learning-rate scale).
+  std::vector<at::Tensor> network_params, gate_params;
+  for (const auto& p : model->named_parameters(true)) {
+    (p.key().rfind("gate.", 0) == 0 ? gate_params : network_params).push_back(p.value());
+  }
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(network_params, adam_options(config.optim.lr));
+  if (!gate_params.empty()) {
+    groups.emplace_back(gate_params, adam_options(config.optim.lr * config.optim.gate_lr_scale));
+  }
+  torch::optim::Adam adam(groups, *adam_options(config.optim.lr));
   TrainState state;
   if (root) {
     fs::create_directories(dir, ec);
@@ -451,7 +464,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     for (auto f : batch.flipped) interval_flipped += f;
 
     const double lr = config.optim.learning_rate(step);
-    for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    for (std::size_t g = 0; g < adam.param_groups().size(); ++g) {
+      static_cast<torch::optim::AdamOptions&>(adam.param_groups()[g].options())
+          .lr(g == 0 ? lr : lr * config.optim.gate_lr_scale);
+    }
     adam.zero_grad();
     StepLosses losses = compute_losses(model, batch, config.objective, device);
     if (options.loss_hook) options.loss_hook(step, losses.total);

@@ -300,6 +300,28 @@ TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGat
     EXPECT_NEAR(r.at("loss").get<double>(), r.at("supervised").get<double>() + 0.5 * r.at("gate").get<double>(), 1e-5);
   }
 
+  // The gate has its own learning rate, optim.gate_lr_scale times the network's. Adam's first steps move every
+  // parameter by about its learning rate: the gate's bias by ~2 · 1e-2 in two steps, no other weight by more
+  // than ~2 · 1e-3.
+  json scaled = config;
+  scaled["optim"]["lr"] = 1e-3;
+  scaled["optim"]["gate_lr_scale"] = 10.0;
+  run_training(scaled, [&] {
+    TrainRunOptions o = run_options(dir.str("scaled"));
+    o.init_model = dir.str("pre.pt");
+    return o;
+  }());
+  nn::FlowNet3D moved = nn::load_model(dir.str("scaled") + "/model-last.pt");
+  EXPECT_GT(std::abs(moved->gate->bias(0).item<double>() - 3.0), 0.015);
+  double network_step = 0;
+  for (const auto& p : moved->named_parameters(true)) {
+    if (p.key().rfind("gate.", 0) != 0) {
+      network_step = std::max(network_step, (p.value() - before[p.key()]).abs().max().item<double>());
+    }
+  }
+  EXPECT_GT(network_step, 1e-4);
+  EXPECT_LT(network_step, 2.2e-3);
+
   // A gate term without a gate, or without labels, is refused before any step.
   json no_gate = test::small_config(dir.str("pairs"), "supervised");
   no_gate["objective"]["w_gate"] = 1.0;

@@ -171,6 +171,9 @@ struct OptimConfig {
   double lr_decay = 1.0;
   std::int64_t lr_decay_every = 0;  ///< steps; 0: constant learning rate
   double lr_min = 0.0;
+  /// The motion gate's learning rate as a multiple of the others' (a model with model.motion_gate): a new
+  /// gate on a trained network has far to go from its open start.
+  double gate_lr_scale = 10.0;
 
   /// The learning rate used for step `step` (1-based).
   double learning_rate(std::int64_t step) const;
