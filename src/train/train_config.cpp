@@ -200,9 +200,7 @@ ObjectiveConfig read_objective(const json& j) {
   if (o.type != ObjectiveType::kSupervised) o.self_supervised.validate("objective");
   detail::require_unit_interval("objective.flip_prob", o.flip_prob);
   if (o.type == ObjectiveType::kMixed) detail::require_positive("objective.w_supervised", o.w_supervised);
-  if (!(o.w_gate >= 0) || !std::isfinite(o.w_gate)) {
-    throw core::ConfigError("objective.w_gate", fmt::format("must be a finite number >= 0, got {}", o.w_gate));
-  }
+  detail::require_non_negative("objective.w_gate", o.w_gate);
   if (o.w_gate > 0 && !o.uses_labels()) {
     throw core::ConfigError("objective.w_gate", "the gate term needs labels: use a supervised or mixed objective");
   }

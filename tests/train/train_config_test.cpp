@@ -85,6 +85,16 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j["objective"] = {{"flip_prob", -0.1}};
   EXPECT_EQ(error_of(j).rfind("objective.flip_prob:", 0), 0u) << error_of(j);
   j = minimal();
+  j["objective"] = {{"type", "supervised"}, {"w_gate", -1.0}};
+  EXPECT_EQ(error_of(j).rfind("objective.w_gate: must be a finite number >= 0", 0), 0u) << error_of(j);
+  j["objective"] = {{"type", "supervised"}, {"w_gate", 1.0}, {"gate_threshold", 0.0}};
+  EXPECT_EQ(error_of(j).rfind("objective.gate_threshold: must be a finite number > 0", 0), 0u) << error_of(j);
+  j["objective"] = {{"type", "supervised"}, {"gate_shapes_features", 1}};
+  EXPECT_EQ(error_of(j).rfind("objective.gate_shapes_features:", 0), 0u) << error_of(j);
+  j = minimal();
+  j["optim"] = {{"gate_lr_scale", 0.0}};
+  EXPECT_EQ(error_of(j).rfind("optim.gate_lr_scale: must be a finite number > 0", 0), 0u) << error_of(j);
+  j = minimal();
   j["objective"] = {{"type", "unsupervised"}};
   EXPECT_EQ(error_of(j).rfind("objective.type: unknown value 'unsupervised'", 0), 0u) << error_of(j);
   j = minimal();

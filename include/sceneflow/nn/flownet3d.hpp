@@ -17,9 +17,8 @@ namespace sceneflow::nn {
 
 /// The output of FlowNet3DImpl::forward_parts.
 struct FlowNet3DOutput {
-  at::Tensor flow;  ///< [B,N1,3], gated when the model has a motion gate
-  at::Tensor
-      gate_logit;  ///< [B,N1] logit of the motion gate (sigmoid = the factor the flow got); undefined without one
+  at::Tensor flow;        ///< [B,N1,3], gated when the model has a motion gate
+  at::Tensor gate_logit;  ///< [B,N1]: the gate's logit (its sigmoid scaled the flow); undefined without a gate
 };
 
 class FlowNet3DImpl : public torch::nn::Module {

@@ -12,11 +12,11 @@
 ///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
 ///     "init": {"zero_head": false},
-///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1, "lambda": 0.5,
-///     "flip_prob": 0.5,
-///                   "w_supervised": 1},
+///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1,
+///                   "lambda": 0.5, "flip_prob": 0.5, "w_supervised": 1, "w_gate": 0, "gate_threshold": 0.05,
+///                   "gate_shapes_features": false},
 ///     "optim": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0, "grad_clip": 0,
-///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0},
+///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0, "gate_lr_scale": 10},
 ///     "schedule": {"steps": 1000, "batch_size": 8, "log_every": 10, "val_every": 250,
 ///                  "checkpoint_every": 100, "best_metric": "auto"}
 ///   }
