@@ -301,9 +301,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     model = nn::load_model(options.init_model);
     if (config.model && config.model->motion_gate() && !model->options().motion_gate()) {
       model = with_new_motion_gate(model);
-      if (root)
+      if (root) {
         fmt::print(stderr, "{}: a new motion gate is added to its weights (open: sigmoid({}))\n", options.init_model,
                    nn::FlowNet3DImpl::kGateOpenLogit);
+      }
     }
     if (config.model) {
       const json want = structural(*config.model), have = structural(model->options());
