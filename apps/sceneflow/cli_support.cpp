@@ -159,6 +159,11 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "--refine clusters: ICP's motion replaces the estimate's where its score is at most this fraction")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_option("--cluster-min-motion", refine.clusters.min_estimated_motion,
+                  "--refine clusters: a cluster whose estimated flow departs from the ego motion's by less than this "
+                  "on average (m) keeps the ego motion unsearched (0: search every cluster; needs --ego-motion)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option_function<std::string>(
          "--cluster-icp-metric",
          [&refine](const std::string& text) {

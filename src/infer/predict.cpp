@@ -282,11 +282,13 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   result.flow = core::Points::Zero(n1, 3);
   result.predicted.assign(static_cast<std::size_t>(n1), 0);
   result.ground.assign(static_cast<std::size_t>(n1), 1);
+  result.from_network.assign(static_cast<std::size_t>(n1), 0);
   for (std::int64_t k : keep1) result.ground[static_cast<std::size_t>(k)] = 0;
   Indices kept_predicted;
   for (std::size_t i = 0; i < domain1.size(); ++i) {
     const auto p = static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])]);
     result.predicted[p] = predicted[i];
+    result.from_network[p] = predicted[i];
     result.flow.row(static_cast<Eigen::Index>(p)) = flow.row(static_cast<Eigen::Index>(i));
     if (predicted[i]) kept_predicted.push_back(static_cast<std::int64_t>(p));
   }

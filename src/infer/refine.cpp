@@ -63,11 +63,19 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
     if (prediction.predicted[i] && !prediction.ground[i]) rows1.push_back(static_cast<std::int64_t>(i));
   }
   const data::Indices rows2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
+  // Only a network's own flow says which clusters are still (min_estimated_motion); a flow made without one
+  // (a baseline) informs no point, so every cluster is searched.
+  std::vector<std::uint8_t> informed(rows1.size(), 0);
+  if (prediction.from_network.size() == n1) {
+    for (std::size_t k = 0; k < rows1.size(); ++k) {
+      informed[k] = prediction.from_network[static_cast<std::size_t>(rows1[k])];
+    }
+  }
   registration::ClusterRefinementStats stats;
-  const core::Points refined =
-      registration::refine_flow_by_clusters(core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),
-                                            core::select_rows(pair.pos2, rows2), options.clusters, &stats,
-                                            prediction.ego_motion ? &*prediction.ego_motion : nullptr);
+  const core::Points refined = registration::refine_flow_by_clusters(
+      core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),
+      core::select_rows(pair.pos2, rows2), options.clusters, &stats,
+      prediction.ego_motion ? &*prediction.ego_motion : nullptr, &informed);
   for (std::size_t k = 0; k < rows1.size(); ++k) prediction.flow.row(rows1[k]) = refined.row(static_cast<Eigen::Index>(k));
   return stats;
 }

@@ -191,8 +191,11 @@ std::vector<Eigen::Vector3f> hypotheses(const core::Points& moved, const std::ve
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options, ClusterRefinementStats* stats,
-                                     const RigidMotion* ego_motion) {
+                                     const RigidMotion* ego_motion, const std::vector<std::uint8_t>* informed) {
   if (pos1.rows() != flow.rows()) throw core::Error("cluster refinement: points and flow differ in size");
+  if (informed && informed->size() != static_cast<std::size_t>(pos1.rows())) {
+    throw core::Error("cluster refinement: points and their informed mask differ in size");
+  }
   ClusterRefinementStats local;
   core::Points refined = flow;
   if (pos1.rows() == 0 || pos2.rows() == 0) {
@@ -213,6 +216,23 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
   for (const auto& rows : members) {
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
+    std::size_t seen = rows.size();
+    if (informed) {
+      seen = 0;
+      for (std::int64_t r : rows) seen += (*informed)[static_cast<std::size_t>(r)] ? 1 : 0;
+    }
+    if (ego_motion && options.min_estimated_motion > 0 && 2 * seen >= rows.size() &&
+        (moved - ego_motion->apply(source)).rowwise().norm().mean() < options.min_estimated_motion) {
+      const core::Points displaced = ego_motion->apply(source) - source;
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
+      }
+      ++local.clusters;
+      ++local.ego_kept;
+      ++local.still_by_estimate;
+      local.points_refined += static_cast<std::int64_t>(rows.size());
+      continue;
+    }
     const RigidMotion fit = fit_rigid_motion(source, moved);
     RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
     const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);

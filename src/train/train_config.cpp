@@ -220,6 +220,7 @@ OptimConfig read_optim(const json& j) {
   r.read("lr_decay", o.lr_decay);
   r.read("lr_decay_every", o.lr_decay_every);
   r.read("lr_min", o.lr_min);
+  r.read("warmup_steps", o.warmup_steps);
   r.read("gate_lr_scale", o.gate_lr_scale);
   r.finish();
   detail::require_positive("optim.gate_lr_scale", o.gate_lr_scale);
@@ -235,6 +236,7 @@ OptimConfig read_optim(const json& j) {
   }
   detail::require_at_least("optim.lr_decay_every", o.lr_decay_every, 0);
   detail::require_non_negative("optim.lr_min", o.lr_min);
+  detail::require_at_least("optim.warmup_steps", o.warmup_steps, 0);
   return o;
 }
 
@@ -290,9 +292,16 @@ SupervisedLoss parse_supervised_loss(const std::string& text, const std::string&
 std::string to_string(SupervisedLoss loss) { return enum_name(loss, kSupervisedLosses); }
 
 double OptimConfig::learning_rate(std::int64_t step) const {
-  if (lr_decay_every <= 0 || lr_decay == 1.0) return lr;
-  const auto decays = static_cast<double>((std::max<std::int64_t>(step, 1) - 1) / lr_decay_every);
-  return std::max(lr_min, lr * std::pow(lr_decay, decays));
+  step = std::max<std::int64_t>(step, 1);
+  double rate = lr;
+  if (lr_decay_every > 0 && lr_decay != 1.0) {
+    const auto decays = static_cast<double>((step - 1) / lr_decay_every);
+    rate = std::max(lr_min, lr * std::pow(lr_decay, decays));
+  }
+  if (warmup_steps > 0 && step < warmup_steps) {
+    rate *= static_cast<double>(step) / static_cast<double>(warmup_steps);
+  }
+  return rate;
 }
 
 TrainConfig train_config_from_json(const json& j) {
@@ -368,6 +377,7 @@ json train_config_to_json(const TrainConfig& c) {
                 {"lr_decay", o.lr_decay},
                 {"lr_decay_every", o.lr_decay_every},
                 {"lr_min", o.lr_min},
+                {"warmup_steps", o.warmup_steps},
                 {"gate_lr_scale", o.gate_lr_scale}};
   const auto& s = c.schedule;
   json schedule = {{"steps", s.steps},

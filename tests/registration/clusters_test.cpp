@@ -164,6 +164,55 @@ TEST(ClusterRefinement, RecoversAMovingObjectAndSilencesNoiseOnStaticStructure) 
   EXPECT_LT((with_ego.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
 }
 
+TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillWithTheEgoMotion) {
+  // A wall and a moving box as above; the estimate has the wall still (1 cm of noise) and half the box's
+  // motion. With min_estimated_motion the wall keeps the ego motion without a search, the box is refined.
+  const Eigen::Vector3f wall_lo(-6.f, 5.f, 0.f), wall_hi(6.f, 5.4f, 2.5f);
+  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
+  const RigidMotion car_motion = test::yaw_motion(0.03f, Eigen::Vector3f(0.6f, 0.5f, 0.f));
+  const core::Points wall1 = box_surface(wall_lo, wall_hi, 3000, 1), car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
+  core::Points pos1(4500, 3), pos2(4500, 3);
+  pos1 << wall1, car1;
+  pos2 << box_surface(wall_lo, wall_hi, 3000, 3), car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2));
+  const core::Points truth_car = car_motion.apply(car1) - car1;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> noise(0.f, 0.01f);
+  core::Points flow(4500, 3);
+  for (Eigen::Index i = 0; i < 3000; ++i) flow.row(i) << noise(rng), noise(rng), noise(rng);
+  flow.bottomRows(1500) = 0.5f * truth_car;
+  const RigidMotion ego;
+
+  ClusterRefinementOptions options;
+  options.min_estimated_motion = 0.1;  // the wall's estimate departs by about 0.016 m, the box's by about 0.4 m
+  ClusterRefinementStats stats;
+  const core::Points refined = refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.clusters, 2);
+  EXPECT_EQ(stats.still_by_estimate, 1);
+  EXPECT_EQ(stats.ego_kept, 1);
+  EXPECT_LT(refined.topRows(3000).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_LT((refined.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
+
+  // Above the box's estimated motion, nothing is searched and every point moves with the ego motion.
+  options.min_estimated_motion = 1.0;
+  const core::Points still = refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.still_by_estimate, 2);
+  EXPECT_LT(still.cwiseAbs().maxCoeff(), 1e-6f);
+
+  // A cluster the estimate does not speak for (here the wall, as outside a network's field of view) is
+  // searched whatever its flow; the box, informed, still keeps the ego motion.
+  std::vector<std::uint8_t> informed(4500, 1);
+  std::fill(informed.begin(), informed.begin() + 3000, 0);
+  refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego, &informed);
+  EXPECT_EQ(stats.clusters, 2);
+  EXPECT_EQ(stats.still_by_estimate, 1);
+  informed.pop_back();
+  EXPECT_THROW(refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego, &informed), core::Error);
+
+  // Without an ego motion there is nothing to keep: the threshold is not applied.
+  refine_flow_by_clusters(pos1, flow, pos2, options, &stats);
+  EXPECT_EQ(stats.still_by_estimate, 0);
+}
+
 TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoClusters) {
   // A car-sized box moving 1.8 m along its length in 0.1 s: from zero flow ICP's 1 m correspondence limit sees
   // only a sliver of it; the centroid of the frame-2 cluster gives ICP a start near the answer.

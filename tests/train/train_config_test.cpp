@@ -71,6 +71,24 @@ TEST(TrainConfig, LearningRateDecaysStepwiseDownToTheFloor) {
   EXPECT_DOUBLE_EQ(o.learning_rate(31), 0.2);
 }
 
+TEST(TrainConfig, WarmUpRampsTheLearningRateLinearly) {
+  OptimConfig o;
+  o.lr = 2.0;
+  o.warmup_steps = 4;
+  EXPECT_DOUBLE_EQ(o.learning_rate(1), 0.5);
+  EXPECT_DOUBLE_EQ(o.learning_rate(2), 1.0);
+  EXPECT_DOUBLE_EQ(o.learning_rate(3), 1.5);
+  EXPECT_DOUBLE_EQ(o.learning_rate(4), 2.0);
+  EXPECT_DOUBLE_EQ(o.learning_rate(400), 2.0);
+  // The warm-up scales the decayed rate, floor included.
+  o.lr_decay = 0.5;
+  o.lr_decay_every = 2;
+  o.lr_min = 0.8;
+  EXPECT_DOUBLE_EQ(o.learning_rate(3), 1.0 * 0.75);  // lr · 0.5, above the floor
+  EXPECT_DOUBLE_EQ(o.learning_rate(1), 0.5);        // the ramp scales the floored rate
+  EXPECT_DOUBLE_EQ(o.learning_rate(5), 0.8);
+}
+
 TEST(TrainConfig, ErrorsNameTheKey) {
   json j = minimal();
   j["optim"] = {{"lr", -1.0}};
@@ -91,6 +109,9 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   EXPECT_EQ(error_of(j).rfind("objective.gate_threshold: must be a finite number > 0", 0), 0u) << error_of(j);
   j["objective"] = {{"type", "supervised"}, {"gate_shapes_features", 1}};
   EXPECT_EQ(error_of(j).rfind("objective.gate_shapes_features:", 0), 0u) << error_of(j);
+  j = minimal();
+  j["optim"] = {{"warmup_steps", -1}};
+  EXPECT_EQ(error_of(j).rfind("optim.warmup_steps:", 0), 0u) << error_of(j);
   j = minimal();
   j["optim"] = {{"gate_lr_scale", 0.0}};
   EXPECT_EQ(error_of(j).rfind("optim.gate_lr_scale: must be a finite number > 0", 0), 0u) << error_of(j);

@@ -81,6 +81,9 @@ struct FlowPrediction {
   core::Points flow;                  ///< [N1,3]; zero where not predicted
   std::vector<std::uint8_t> predicted;  ///< [N1] 1 where the network (or the ground rule) gave a flow
   std::vector<std::uint8_t> ground;     ///< [N1] 1 for points removed as ground before inference
+  /// [N1] 1 where the network gave the flow itself; its ground and the points outside its range and field of
+  /// view get the ego motion's (or a rigid) flow. Empty for a flow made without a network.
+  std::vector<std::uint8_t> from_network;
   /// The ego motion T the network's input was compensated by (absent without compensation).
   std::optional<registration::RigidMotion> ego_motion;
 };

@@ -33,7 +33,9 @@ struct RefineOptions {
 /// Refines `prediction` (of `pair`) in place by the clusters step of `options` (nothing for none and tto): the
 /// predicted non-ground frame-1 points are refined against the
 /// non-ground frame-2 points, ground removed by `ground` as for the prediction; ground points and points
-/// without a prediction keep their flow. Returns what the clusters refinement did (zeros for none).
+/// without a prediction keep their flow. The points the network gave a flow itself (prediction.from_network) are
+/// the ones the clusters' min_estimated_motion listens to. Returns what the clusters refinement did (zeros for
+/// none).
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options);

@@ -40,12 +40,19 @@ struct ClusterRefinementOptions {
   /// a kitti-like train split (dt 0.1 s); 1.5 and 2 m tie, larger radii let static clusters jump to neighbours.
   double search_radius = 2.0;
   std::int64_t max_hypotheses = 3;
+  /// With an ego motion: a cluster whose estimated flow departs from the ego motion's by less than this on
+  /// average (m) keeps the ego motion, and no motion is searched for it (0: every cluster is searched). The
+  /// scores above cannot tell a parked car, which ICP slides along the sampling pattern, from a slow one; an
+  /// estimate that has learned which points move (a network with a motion gate, whose residual is near zero on
+  /// static points) can, and this lets it decide which clusters the search may move.
+  double min_estimated_motion = 0.0;
 };
 
 struct ClusterRefinementStats {
   std::int64_t clusters = 0;       ///< clusters refined
   std::int64_t icp_chosen = 0;     ///< of which ICP's motion explained the cluster better than the fit
   std::int64_t ego_kept = 0;       ///< of which kept the ego motion (only with one)
+  std::int64_t still_by_estimate = 0;  ///< of those, by min_estimated_motion, without a search
   std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
   std::int64_t points_refined = 0;  ///< points in refined clusters
 };
@@ -56,10 +63,14 @@ struct ClusterRefinementStats {
 /// that motion is each cluster's default, and the better of the fit and ICP replaces it only where it cuts the
 /// score to at most icp_ratio of the ego motion's: static structure then keeps the ego motion exactly, whatever
 /// noise the estimate had there. ICP starts from the fit and from the centroids of nearby frame-2 clusters
-/// (search_radius), so that objects moving farther than ICP's correspondence distance are found. Throws
-/// core::Error when pos1 and flow differ in size.
+/// (search_radius), so that objects moving farther than ICP's correspondence distance are found; clusters the
+/// estimate leaves within min_estimated_motion of the ego motion keep it without a search. `informed` [N] (1 where
+/// the estimate speaks for the point; absent: everywhere) limits that rule to clusters at least half informed:
+/// where a network saw only part of the sweep, the clusters it did not see are searched. Throws core::Error when
+/// pos1, flow and `informed` differ in size.
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options = {},
-                                     ClusterRefinementStats* stats = nullptr, const RigidMotion* ego_motion = nullptr);
+                                     ClusterRefinementStats* stats = nullptr, const RigidMotion* ego_motion = nullptr,
+                                     const std::vector<std::uint8_t>* informed = nullptr);
 
 }  // namespace sceneflow::registration

@@ -16,7 +16,8 @@
 ///                   "lambda": 0.5, "flip_prob": 0.5, "w_supervised": 1, "w_gate": 0, "gate_threshold": 0.05,
 ///                   "gate_shapes_features": false},
 ///     "optim": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0, "grad_clip": 0,
-///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0, "gate_lr_scale": 10},
+///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0, "warmup_steps": 0,
+///               "gate_lr_scale": 10},
 ///     "schedule": {"steps": 1000, "batch_size": 8, "log_every": 10, "val_every": 250,
 ///                  "checkpoint_every": 100, "best_metric": "auto"}
 ///   }
@@ -159,8 +160,9 @@ struct ObjectiveConfig {
 };
 
 /// Adam (the paper's optimiser) with optional L2 weight decay (added to the gradient, as torch::optim::Adam
-/// does), global-norm gradient clipping and a step-wise exponential learning-rate decay:
-///   lr(step) = max(lr_min, lr · lr_decay^floor((step - 1) / lr_decay_every)).
+/// does), global-norm gradient clipping, a step-wise exponential learning-rate decay and an optional linear
+/// warm-up over the run's first steps:
+///   lr(step) = max(lr_min, lr · lr_decay^floor((step - 1) / lr_decay_every)) · min(1, step / warmup_steps).
 struct OptimConfig {
   double lr = 1e-4;
   double beta1 = 0.9;
@@ -171,6 +173,9 @@ struct OptimConfig {
   double lr_decay = 1.0;
   std::int64_t lr_decay_every = 0;  ///< steps; 0: constant learning rate
   double lr_min = 0.0;
+  /// Steps of linear warm-up (0: none). Adam starts with empty moments, so a run that starts from trained
+  /// weights (`--init`) takes its first steps too large; a warm-up keeps it near its start until they fill.
+  std::int64_t warmup_steps = 0;
   /// The motion gate's learning rate as a multiple of the others' (a model with model.motion_gate): a new
   /// gate on a trained network has far to go from its open start.
   double gate_lr_scale = 10.0;
