@@ -272,6 +272,10 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
     return;
   }
   if (!a.format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + a.inputs[0]);
+  if (!a.output.empty() && !ends_with(a.output, ".npy") && !ends_with(a.output, ".ply")) {
+    // Before the network runs, so that a mistyped name costs nothing.
+    throw core::FileError(a.output, "output must end in .npy (flow [N1,3]) or .ply");
+  }
 
   core::FramePair pair;
   if (a.inputs.size() == 1) {

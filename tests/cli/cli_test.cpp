@@ -235,6 +235,12 @@ TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   EXPECT_EQ(cloud.size(), 300);
   EXPECT_EQ(cloud.fields.count("red"), 1u);
   EXPECT_EQ(cloud.fields.count("flow_z"), 1u);
+
+  // A mistyped output name fails before the network runs.
+  const CliRun bad = run("infer -m " + dir + "/model.pt " + dir + "/scene.npz --num-points 128 -o " + dir + "/f.txt");
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("f.txt: output must end in .npy"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.output.find("points at t"), std::string::npos) << bad.output;
 }
 
 TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
@@ -372,6 +378,16 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const nlohmann::json p = nlohmann::json::parse(plane_in);
   EXPECT_EQ(p["icp_metric"], "point-to-point");
   EXPECT_LT(p["methods"][0]["all"]["per_point"]["epe"].get<double>(), 0.05) << plane.output;
+  // --cluster-min-motion listens to a network's own flow only: a baseline is refined as without it.
+  const CliRun guided = run("eval " + dir + "/data --baseline zero --refine clusters --cluster-min-motion 0.1 --json " +
+                            dir + "/guided.json");
+  ASSERT_EQ(guided.code, 0) << guided.output;
+  std::ifstream guided_in(dir + "/guided.json");
+  const nlohmann::json g = nlohmann::json::parse(guided_in);
+  EXPECT_DOUBLE_EQ(g["methods"][0]["all"]["per_point"]["epe"].get<double>(), refined);
+  const CliRun bad_motion = run("eval " + dir + "/data --baseline zero --refine clusters --cluster-min-motion -1");
+  EXPECT_EQ(bad_motion.code, 2) << bad_motion.output;
+  EXPECT_NE(bad_motion.output.find("--cluster-min-motion"), std::string::npos) << bad_motion.output;
   for (const char* flag : {"--icp-metric", "--cluster-icp-metric"}) {
     const CliRun bad_metric = run("eval " + dir + "/data --baseline icp " + flag + " point-to-line");
     EXPECT_EQ(bad_metric.code, 2) << bad_metric.output;

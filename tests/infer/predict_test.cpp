@@ -246,7 +246,10 @@ TEST(PredictFlow, PointsOutsideTheNetworksRangeGetTheEgoFlow) {
   for (Eigen::Index i = 0; i < 300; ++i) {
     EXPECT_EQ(p.predicted[static_cast<std::size_t>(i)], 1);
     EXPECT_EQ(p.ground[static_cast<std::size_t>(i)], 0);
-    if (pair.pos1.row(i).head<2>().norm() <= 6.f) continue;
+    // Only the points within the network's range carry its own flow (what --cluster-min-motion listens to).
+    const bool near = pair.pos1.row(i).head<2>().norm() <= 6.f;
+    EXPECT_EQ(p.from_network[static_cast<std::size_t>(i)], near ? 1 : 0) << i;
+    if (near) continue;
     ++far;
     const Eigen::Vector3f q = pair.pos1.row(i).transpose();
     ASSERT_LT((p.flow.row(i).transpose() - (ego.rotation * q + ego.translation - q)).norm(), 1e-5f) << i;
