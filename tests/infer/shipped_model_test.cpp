@@ -1,0 +1,59 @@
+// The shipped residual model, run as its models/README.md says, on kitti-like scenes it was not trained on
+// (seed 77; it was trained on seed 2024): it must keep the skill measured on the test split, where it beats
+// the exact ego motion alone and, guided clusters after it, halves its error.
+#include <gtest/gtest.h>
+
+#include "sceneflow/infer/refine.hpp"
+#include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/registration/ego_motion.hpp"
+#include "sceneflow/sim/dataset.hpp"
+
+namespace sceneflow::infer {
+namespace {
+
+// Mean end-point error over the non-ground frame-1 points.
+double non_ground_epe(const core::FramePair& pair, const core::Points& flow) {
+  const auto& ground = pair.labels.at("ground");
+  double sum = 0.0;
+  std::int64_t n = 0;
+  for (Eigen::Index i = 0; i < flow.rows(); ++i) {
+    if (ground[static_cast<std::size_t>(i)]) continue;
+    sum += (flow.row(i) - pair.flow->row(i)).norm();
+    ++n;
+  }
+  return sum / static_cast<double>(n);
+}
+
+TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes) {
+  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-residual-gate.pt");
+  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
+  spec.seed = 77;
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 1024;
+  options.ground.method = data::GroundRemoval::kLabels;
+  options.ego.source = registration::EgoMotion::kPoses;
+  RefineOptions guided;
+  guided.method = Refinement::kClusters;
+  guided.clusters.min_estimated_motion = 0.03;
+  double ego = 0.0, network = 0.0, refined = 0.0;
+  const int scenes = 3;
+  for (int s = 0; s < scenes; ++s) {
+    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    ASSERT_TRUE(pair.flow && pair.ego_motion);
+    const registration::RigidMotion motion = registration::estimate_ego_motion(pair, pair.pos1, pair.pos2, options.ego);
+    ego += non_ground_epe(pair, registration::ego_flow(pair.pos1, motion)) / scenes;
+    FlowPrediction p = predict_flow(model, pair, options);
+    network += non_ground_epe(pair, p.flow) / scenes;
+    refine_prediction(pair, p, options.ground, guided);
+    refined += non_ground_epe(pair, p.flow) / scenes;
+  }
+  RecordProperty("ego", std::to_string(ego));
+  RecordProperty("network", std::to_string(network));
+  RecordProperty("refined", std::to_string(refined));
+  EXPECT_LT(network, 0.95 * ego) << "network " << network << ", ego motion " << ego;
+  EXPECT_LT(refined, 0.75 * ego) << "guided clusters " << refined << ", ego motion " << ego;
+}
+
+}  // namespace
+}  // namespace sceneflow::infer
