@@ -85,7 +85,7 @@ TEST(TrainConfig, WarmUpRampsTheLearningRateLinearly) {
   o.lr_decay_every = 2;
   o.lr_min = 0.8;
   EXPECT_DOUBLE_EQ(o.learning_rate(3), 1.0 * 0.75);  // lr · 0.5, above the floor
-  EXPECT_DOUBLE_EQ(o.learning_rate(1), 0.5);        // the ramp scales the floored rate
+  EXPECT_DOUBLE_EQ(o.learning_rate(1), 0.5);         // the ramp scales the floored rate
   EXPECT_DOUBLE_EQ(o.learning_rate(5), 0.8);
 }
 
