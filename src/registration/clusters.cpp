@@ -187,6 +187,19 @@ std::vector<Eigen::Vector3f> hypotheses(const core::Points& moved, const std::ve
   return out;
 }
 
+// Whether the estimate calls a cluster still: it departs from the ego motion (`at_ego`, the cluster's points
+// moved by it) by less than `min_motion` on average, and speaks for at least half of the cluster's points.
+bool still_by_estimate(const std::vector<std::int64_t>& rows, const core::Points& moved, const core::Points& at_ego,
+                       const std::vector<std::uint8_t>* informed, double min_motion) {
+  if (min_motion <= 0) return false;
+  if (informed) {
+    std::size_t seen = 0;
+    for (std::int64_t r : rows) seen += (*informed)[static_cast<std::size_t>(r)] ? 1 : 0;
+    if (2 * seen < rows.size()) return false;
+  }
+  return (moved - at_ego).rowwise().norm().mean() < min_motion;
+}
+
 }  // namespace
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
@@ -213,24 +226,22 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
   const std::vector<ClusterSummary> clusters2 = options.max_hypotheses > 0 && options.search_radius > 0
                                                     ? summarise_clusters(pos2, options)
                                                     : std::vector<ClusterSummary>{};
+  // Every point of a cluster gets the cluster's motion (`placed`: the cluster's points moved by it).
+  const auto assign = [&](const std::vector<std::int64_t>& rows, const core::Points& source,
+                          const core::Points& placed) {
+    const core::Points displaced = placed - source;
+    for (std::size_t k = 0; k < rows.size(); ++k) refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
+    ++local.clusters;
+    local.points_refined += static_cast<std::int64_t>(rows.size());
+  };
   for (const auto& rows : members) {
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
-    std::size_t seen = rows.size();
-    if (informed) {
-      seen = 0;
-      for (std::int64_t r : rows) seen += (*informed)[static_cast<std::size_t>(r)] ? 1 : 0;
-    }
-    if (ego_motion && options.min_estimated_motion > 0 && 2 * seen >= rows.size() &&
-        (moved - ego_motion->apply(source)).rowwise().norm().mean() < options.min_estimated_motion) {
-      const core::Points displaced = ego_motion->apply(source) - source;
-      for (std::size_t k = 0; k < rows.size(); ++k) {
-        refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
-      }
-      ++local.clusters;
+    const core::Points at_ego = ego_motion ? ego_motion->apply(source) : core::Points();
+    if (ego_motion && still_by_estimate(rows, moved, at_ego, informed, options.min_estimated_motion)) {
+      assign(rows, source, at_ego);
       ++local.ego_kept;
       ++local.still_by_estimate;
-      local.points_refined += static_cast<std::int64_t>(rows.size());
       continue;
     }
     const RigidMotion fit = fit_rigid_motion(source, moved);
@@ -238,8 +249,9 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);
     double icp_score = capped_mean_distance(icp.apply(source), target, options.score_cap);
     bool from_hypothesis = false;
+    const core::Points base_placed = ego_motion ? at_ego : fit.apply(source);
     const RigidMotion& base = ego_motion ? *ego_motion : fit;
-    for (const Eigen::Vector3f& shift : hypotheses(base.apply(source), clusters2, options)) {
+    for (const Eigen::Vector3f& shift : hypotheses(base_placed, clusters2, options)) {
       RigidMotion start = base;
       start.translation += shift;
       const RigidMotion candidate = icp_rigid_motion(source, target, options.icp, start);
@@ -256,7 +268,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const RigidMotion* chosen = &fit;
     bool use_icp = false;
     if (ego_motion) {
-      const double ego_score = capped_mean_distance(ego_motion->apply(source), target, options.score_cap);
+      const double ego_score = capped_mean_distance(at_ego, target, options.score_cap);
       use_icp = icp_score < fit_score;
       if (std::min(fit_score, icp_score) > options.icp_ratio * ego_score) {
         chosen = ego_motion;
@@ -266,15 +278,10 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       use_icp = icp_score <= options.icp_ratio * fit_score;
     }
     if (use_icp) chosen = &icp;
-    const core::Points displaced = chosen->apply(source) - source;
-    for (std::size_t k = 0; k < rows.size(); ++k) {
-      refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
-    }
-    ++local.clusters;
+    assign(rows, source, chosen == ego_motion ? at_ego : chosen->apply(source));
     local.icp_chosen += use_icp ? 1 : 0;
     local.hypothesis_chosen += use_icp && from_hypothesis ? 1 : 0;
     local.ego_kept += chosen == ego_motion ? 1 : 0;
-    local.points_refined += static_cast<std::int64_t>(rows.size());
   }
   if (stats) *stats = local;
   return refined;

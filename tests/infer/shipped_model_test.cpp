@@ -5,7 +5,6 @@
 
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/nn/model_file.hpp"
-#include "sceneflow/registration/ego_motion.hpp"
 #include "sceneflow/sim/dataset.hpp"
 
 namespace sceneflow::infer {
@@ -41,8 +40,7 @@ TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes
   for (int s = 0; s < scenes; ++s) {
     const core::FramePair pair = sim::make_scene(spec, "test", s);
     ASSERT_TRUE(pair.flow && pair.ego_motion);
-    const registration::RigidMotion motion = registration::estimate_ego_motion(pair, pair.pos1, pair.pos2, options.ego);
-    ego += non_ground_epe(pair, registration::ego_flow(pair.pos1, motion)) / scenes;
+    ego += non_ground_epe(pair, predict_rigid(pair, options.ground, options.ego).flow) / scenes;
     FlowPrediction p = predict_flow(model, pair, options);
     network += non_ground_epe(pair, p.flow) / scenes;
     refine_prediction(pair, p, options.ground, guided);
