@@ -164,6 +164,17 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "on average (m) keeps the ego motion unsearched (0: search every cluster; needs --ego-motion)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--cluster-max-extent", refine.clusters.max_extent,
+                  "--refine clusters: a cluster wider than this (m, the diagonal of its horizontal bounding box) "
+                  "keeps the ego motion unsearched (0: no limit; needs --ego-motion)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-min-constraint", refine.clusters.min_constraint,
+                  "--refine clusters: keep a cluster's own motion only where its surfaces constrain its departure "
+                  "from the ego motion: mean (n·d)² over its normals n, d that departure's direction, at least this "
+                  "(0: no test; needs --ego-motion)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option_function<std::string>(
          "--cluster-icp-metric",
          [&refine](const std::string& text) {

@@ -20,6 +20,7 @@
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
 #include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/io/scene_flow_npz.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/nn/model_file.hpp"
@@ -54,9 +55,10 @@ struct InferArgs {
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
-  std::string view;    // --view: one viewer file for every pair
-  std::string format;  // --format: read the folder as a log of this layout
-  std::string scene;   // --scene (nuScenes)
+  std::string view;           // --view: one viewer file for every pair
+  std::string pseudo_labels;  // --pseudo-labels: a folder of pair files labeled by the estimate
+  std::string format;         // --format: read the folder as a log of this layout
+  std::string scene;          // --scene (nuScenes)
 };
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -85,6 +87,23 @@ void write_prediction(const std::string& path, const core::FramePair& pair, cons
     for (std::size_t i = 0; i < colours.size(); ++i) field[i] = colours[i][static_cast<std::size_t>(c)];
   }
   io::write_cloud(path, cloud);
+}
+
+// The pair labeled by the estimate instead of its ground truth, for training without labels: the clouds, their
+// colours, Δt and ground labels, the estimated flow as `flow`, and the ego motion the estimate used (the pair's own
+// poses when none was estimated). The ground truth and every other label are left out.
+core::FramePair pseudo_labelled(const core::FramePair& pair, const infer::FlowPrediction& p) {
+  core::FramePair out;
+  out.pos1 = pair.pos1;
+  out.pos2 = pair.pos2;
+  out.color1 = pair.color1;
+  out.color2 = pair.color2;
+  out.dt = pair.dt;
+  out.flow = p.flow;
+  out.ego_motion = p.ego_motion ? std::optional<Eigen::Matrix4d>(p.ego_motion->matrix()) : pair.ego_motion;
+  if (const auto g = pair.labels.find("ground"); g != pair.labels.end()) out.labels.insert(*g);
+  if (const auto g = pair.labels2.find("ground"); g != pair.labels2.end()) out.labels2.insert(*g);
+  return out;
 }
 
 // The prediction (and the ground truth when known) drawn as `sceneflow render` draws it.
@@ -144,7 +163,8 @@ struct PairJob {
   std::function<core::FramePair()> read;
   std::string flow_path;
   std::string picture_path;
-  std::string name;  // on the viewer's timeline
+  std::string name;         // on the viewer's timeline
+  std::string pseudo_path;  // the pair file of --pseudo-labels
 };
 
 // The viewer of --view: the prediction (and the ground truth when known) of every pair, ground left out as for
@@ -172,6 +192,7 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
     const infer::FlowPrediction p = predict(model, pair, options, refine);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
     if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
+    if (!jobs[i].pseudo_path.empty()) io::write_kitti_sceneflow(jobs[i].pseudo_path, pseudo_labelled(pair, p));
     if (assets) frames.push_back(viewer_frame(jobs[i].name, pair, {{"prediction", p.flow}}, options.ground));
     if (pair.flow) {
       labeled = true;
@@ -199,13 +220,16 @@ std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs
   for (const NamedLog& l : logs) {
     const fs::path out = a.output.empty() ? fs::path() : fs::path(a.output) / l.name;
     const fs::path pictures = a.render.empty() ? fs::path() : fs::path(a.render) / l.name;
+    const fs::path pseudo = a.pseudo_labels.empty() ? fs::path() : fs::path(a.pseudo_labels) / l.name;
     if (!out.empty()) fs::create_directories(out);
     if (!pictures.empty()) fs::create_directories(pictures);
+    if (!pseudo.empty()) fs::create_directories(pseudo);
     for (std::int64_t i = 0; i < l.log.num_pairs(); ++i) {
       const std::string& name = l.log.sweeps()[static_cast<std::size_t>(i)].name;
       jobs.push_back({[&log = l.log, i] { return log.pair(i); }, out.empty() ? "" : (out / (name + ".npy")).string(),
                       pictures.empty() ? "" : (pictures / (name + ".png")).string(),
-                      l.name.empty() ? name : l.name + "/" + name});
+                      l.name.empty() ? name : l.name + "/" + name,
+                      pseudo.empty() ? "" : (pseudo / (name + ".npz")).string()});
     }
   }
   return jobs;
@@ -223,12 +247,14 @@ std::vector<PairJob> pair_file_jobs(const std::string& folder, const InferArgs& 
   }
   if (!a.output.empty()) fs::create_directories(a.output);
   if (!a.render.empty()) fs::create_directories(a.render);
+  if (!a.pseudo_labels.empty()) fs::create_directories(a.pseudo_labels);
   std::vector<PairJob> jobs;
   for (const std::string& file : files) {
     const std::string stem = fs::path(file).stem().string();
     jobs.push_back({[file, read] { return io::read_pair(file, read); },
                     a.output.empty() ? "" : (fs::path(a.output) / (stem + ".npy")).string(),
-                    a.render.empty() ? "" : (fs::path(a.render) / (stem + ".png")).string(), stem});
+                    a.render.empty() ? "" : (fs::path(a.render) / (stem + ".png")).string(), stem,
+                    a.pseudo_labels.empty() ? "" : (fs::path(a.pseudo_labels) / (stem + ".npz")).string()});
   }
   return jobs;
 }
@@ -245,6 +271,13 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   }
   if (!a.view.empty() && !ends_with(a.view, ".html")) {
     throw CLI::ValidationError("--view", "the viewer is an .html file, got '" + a.view + "'");
+  }
+  if (!a.pseudo_labels.empty() && fs::exists(a.pseudo_labels)) {
+    // Never over the input: the labeled pairs must not replace the pairs they came from.
+    const fs::path input = batch ? fs::path(a.inputs[0]) : fs::path(a.inputs[0]).parent_path();
+    if (fs::equivalent(fs::absolute(input), fs::absolute(a.pseudo_labels))) {
+      throw CLI::ValidationError("--pseudo-labels", "'" + a.pseudo_labels + "' is the input's folder; give another");
+    }
   }
   if (a.model.empty()) {
     if (options.ego.source == registration::EgoMotion::kNone) {
@@ -311,6 +344,12 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (!a.render.empty()) {
     render_prediction(a.render, pair, p, options);
     fmt::print("wrote {}\n", a.render);
+  }
+  if (!a.pseudo_labels.empty()) {
+    fs::create_directories(a.pseudo_labels);
+    const std::string path = (fs::path(a.pseudo_labels) / (fs::path(a.inputs[0]).stem().string() + ".npz")).string();
+    io::write_kitti_sceneflow(path, pseudo_labelled(pair, p));
+    fmt::print("wrote {}\n", path);
   }
   if (assets) {
     const std::string name = fs::path(a.inputs[0]).stem().string();
@@ -384,6 +423,11 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--view", a->view,
                   "Also write an interactive 3D viewer of the prediction (and the ground truth when known), as "
                   "`sceneflow view` does: one .html file (in batch mode, a timeline of every pair)");
+  cmd->add_option("--pseudo-labels", a->pseudo_labels,
+                  "Also write each pair to this folder as a pair file (<name>.npz) labeled by the estimate: its "
+                  "flow as the ground truth and the ego motion it used (ICP's under --ego-motion icp) as the pair's; "
+                  "the input's ground truth and labels other than ground are left out. Label-free training data "
+                  "for `sceneflow train` (a supervised objective, data.ego_motion: poses)");
   cmd->callback([a, &global] { run_infer(*a, global); });
 }
 

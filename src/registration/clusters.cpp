@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <tuple>
 #include <unordered_map>
 
@@ -200,6 +201,35 @@ bool still_by_estimate(const std::vector<std::int64_t>& rows, const core::Points
   return (moved - at_ego).rowwise().norm().mean() < min_motion;
 }
 
+// Whether a cluster is too wide to be one moving thing: the diagonal of its horizontal bounding box exceeds
+// `max_extent` (0: no limit).
+bool still_by_extent(const core::Points& source, double max_extent) {
+  if (max_extent <= 0) return false;
+  const Eigen::Vector2f lo = source.leftCols<2>().colwise().minCoeff();
+  const Eigen::Vector2f hi = source.leftCols<2>().colwise().maxCoeff();
+  return (hi - lo).norm() > max_extent;
+}
+
+// How firmly the surfaces of a cluster pin down a displacement along the unit `direction`: the mean of (n·d)²
+// over its points with a surface normal n. About 1/3 for normals spread evenly, 0 for a plane containing the
+// direction. Unknown (nullopt) where fewer than a quarter of the points have a normal: the scan rings of a
+// sparse sensor are lines, not surfaces, at the scale of a few neighbours, and say nothing either way.
+std::optional<double> constraint_along(const core::Points& source, const Eigen::Vector3d& direction, int neighbours) {
+  const PointIndex index(source);
+  std::vector<std::int64_t> scratch;
+  Eigen::Vector3d normal;
+  double sum = 0.0;
+  std::int64_t count = 0;
+  for (Eigen::Index i = 0; i < source.rows(); ++i) {
+    if (!fit_surface_normal(index, i, neighbours, scratch, normal)) continue;
+    const double c = normal.dot(direction);
+    sum += c * c;
+    ++count;
+  }
+  if (4 * count < source.rows()) return std::nullopt;
+  return sum / static_cast<double>(count);
+}
+
 }  // namespace
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
@@ -244,6 +274,12 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       ++local.still_by_estimate;
       continue;
     }
+    if (ego_motion && still_by_extent(source, options.max_extent)) {
+      assign(rows, source, at_ego);
+      ++local.ego_kept;
+      ++local.still_by_extent;
+      continue;
+    }
     const RigidMotion fit = fit_rigid_motion(source, moved);
     RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
     const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);
@@ -278,7 +314,20 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       use_icp = icp_score <= options.icp_ratio * fit_score;
     }
     if (use_icp) chosen = &icp;
-    assign(rows, source, chosen == ego_motion ? at_ego : chosen->apply(source));
+    core::Points placed = chosen == ego_motion ? at_ego : chosen->apply(source);
+    if (ego_motion && chosen != ego_motion && options.min_constraint > 0) {
+      const Eigen::Vector3d departure = (placed - at_ego).colwise().mean().transpose().cast<double>();
+      const std::optional<double> constraint =
+          departure.norm() > 1e-6 ? constraint_along(source, departure.normalized(), options.icp.normal_neighbours)
+                                  : std::nullopt;
+      if (constraint && *constraint < options.min_constraint) {
+        chosen = ego_motion;
+        use_icp = false;
+        placed = at_ego;
+        ++local.unconstrained;
+      }
+    }
+    assign(rows, source, placed);
     local.icp_chosen += use_icp ? 1 : 0;
     local.hypothesis_chosen += use_icp && from_hypothesis ? 1 : 0;
     local.ego_kept += chosen == ego_motion ? 1 : 0;

@@ -37,33 +37,14 @@ class TargetNormals {
   // The unit normal at target point i, or nullptr where its neighbourhood is not a surface.
   const Eigen::Vector3d* at(std::int64_t i) {
     const auto k = static_cast<std::size_t>(i);
-    if (state_[k] == kUnknown) state_[k] = fit(i, normals_[k]) ? kSurface : kNoSurface;
+    if (state_[k] == kUnknown) {
+      state_[k] = fit_surface_normal(tree_, i, neighbours_, found_, normals_[k]) ? kSurface : kNoSurface;
+    }
     return state_[k] == kSurface ? &normals_[k] : nullptr;
   }
 
  private:
   enum State : unsigned char { kUnknown, kSurface, kNoSurface };
-
-  bool fit(std::int64_t i, Eigen::Vector3d& normal) {
-    const core::Points& points = tree_.points();
-    const float query[3] = {points(i, 0), points(i, 1), points(i, 2)};
-    tree_.nearest(query, neighbours_, found_);
-    if (found_.size() < 3) return false;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const std::int64_t j : found_) mean += points.row(j).transpose().cast<double>();
-    mean /= static_cast<double>(found_.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const std::int64_t j : found_) {
-      const Eigen::Vector3d d = points.row(j).transpose().cast<double>() - mean;
-      cov += d * d.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-    // A surface: spread in two directions (not the points of one ring, a line) and flat in the third.
-    if (!(lambda(1) > 0.05 * lambda(2)) || !(lambda(0) < 0.2 * lambda(1))) return false;
-    normal = eig.eigenvectors().col(0);
-    return true;
-  }
 
   const PointIndex& tree_;
   int neighbours_;

@@ -1,5 +1,7 @@
 #include "sceneflow/registration/point_index.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <nanoflann.hpp>
 
 namespace sceneflow::registration {
@@ -70,6 +72,27 @@ void PointIndex::within(const float query[3], float radius, std::vector<std::int
   tree_->index.radiusSearch(query, radius * radius, matches, params);
   out.reserve(matches.size());
   for (const auto& m : matches) out.push_back(m.first);
+}
+
+bool fit_surface_normal(const PointIndex& index, std::int64_t i, int neighbours, std::vector<std::int64_t>& scratch,
+                        Eigen::Vector3d& normal) {
+  const core::Points& points = index.points();
+  const float query[3] = {points(i, 0), points(i, 1), points(i, 2)};
+  index.nearest(query, std::max(3, neighbours), scratch);
+  if (scratch.size() < 3) return false;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const std::int64_t j : scratch) mean += points.row(j).transpose().cast<double>();
+  mean /= static_cast<double>(scratch.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const std::int64_t j : scratch) {
+    const Eigen::Vector3d d = points.row(j).transpose().cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+  if (!(lambda(1) > 0.05 * lambda(2)) || !(lambda(0) < 0.2 * lambda(1))) return false;
+  normal = eig.eigenvectors().col(0);
+  return true;
 }
 
 }  // namespace sceneflow::registration

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -385,9 +386,12 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   std::ifstream guided_in(dir + "/guided.json");
   const nlohmann::json g = nlohmann::json::parse(guided_in);
   EXPECT_DOUBLE_EQ(g["methods"][0]["all"]["per_point"]["epe"].get<double>(), refined);
-  const CliRun bad_motion = run("eval " + dir + "/data --baseline zero --refine clusters --cluster-min-motion -1");
-  EXPECT_EQ(bad_motion.code, 2) << bad_motion.output;
-  EXPECT_NE(bad_motion.output.find("--cluster-min-motion"), std::string::npos) << bad_motion.output;
+  for (const char* bad : {"--cluster-min-motion -1", "--cluster-max-extent -1", "--cluster-min-constraint 1.5"}) {
+    const CliRun bad_value = run("eval " + dir + "/data --baseline zero --refine clusters " + bad);
+    EXPECT_EQ(bad_value.code, 2) << bad_value.output;
+    const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));
+    EXPECT_NE(bad_value.output.find(flag), std::string::npos) << bad_value.output;
+  }
   for (const char* flag : {"--icp-metric", "--cluster-icp-metric"}) {
     const CliRun bad_metric = run("eval " + dir + "/data --baseline icp " + flag + " point-to-line");
     EXPECT_EQ(bad_metric.code, 2) << bad_metric.output;
@@ -514,6 +518,48 @@ TEST(Cli, InferRunsOverALogWithoutANetwork) {
     EXPECT_LT((flow.rowwise() - Eigen::RowVector3f(-0.5f, 0.f, 0.f)).cwiseAbs().maxCoeff(), 1e-4f) << name;
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/flow/s2.npy"));  // the last sweep starts no pair
+}
+
+TEST(Cli, InferWritesPairsLabeledByTheEstimateAndNeverOverItsInput) {
+  const std::string dir = temp_dir("pseudo_labels");
+  std::filesystem::create_directories(dir + "/in");
+  core::FramePair pair = labeled_pair(300, 5);  // every point moves by (0.5, 0, 0)
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+  pose.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  pose(0, 3) = 0.3;  // the stored ego motion, not the truth
+  pair.ego_motion = pose;
+  pair.dt = 0.1;
+  pair.labels["object_id"].assign(300, 7);
+  pair.labels["valid"].assign(300, 1);
+  io::write_kitti_sceneflow(dir + "/in/a.npz", pair);
+
+  const CliRun r = run("infer " + dir + "/in --ground labels --ego-motion poses --pseudo-labels " + dir + "/out");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const core::FramePair out = io::read_pair(dir + "/out/a.npz");
+  ASSERT_EQ(out.pos1.rows(), 300);
+  EXPECT_EQ((out.pos1 - pair.pos1).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ((out.pos2 - pair.pos2).cwiseAbs().maxCoeff(), 0.f);
+  ASSERT_TRUE(out.flow && out.ego_motion && out.dt);
+  EXPECT_LT((*out.ego_motion - pose).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_DOUBLE_EQ(*out.dt, 0.1);
+  // The flow is the stored ego motion's, T·p − p, for every point (the ground gets the same rigid flow).
+  for (Eigen::Index i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p = pair.pos1.row(i).transpose().cast<double>();
+    const Eigen::Vector3d expected = pose.topLeftCorner<3, 3>() * p + pose.topRightCorner<3, 1>() - p;
+    EXPECT_LT((out.flow->row(i).transpose().cast<double>() - expected).norm(), 1e-5) << i;
+  }
+  // Only the ground labels travel; the truth does not.
+  EXPECT_EQ(out.labels.size(), 1u);
+  EXPECT_EQ(out.labels.at("ground"), pair.labels.at("ground"));
+  EXPECT_EQ(out.labels2.at("ground"), pair.labels2.at("ground"));
+
+  // Refused over the input folder, which stays as it was.
+  const CliRun over = run("infer " + dir + "/in --ground labels --ego-motion poses --pseudo-labels " + dir + "/in");
+  EXPECT_EQ(over.code, 2) << over.output;
+  EXPECT_NE(over.output.find("--pseudo-labels"), std::string::npos) << over.output;
+  const core::FramePair kept = io::read_pair(dir + "/in/a.npz");
+  EXPECT_EQ((*kept.flow - *pair.flow).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(kept.labels.count("object_id"), 1u);
 }
 
 TEST(Cli, ConvertWritesALogAsPairFilesWithTheirEgoMotion) {

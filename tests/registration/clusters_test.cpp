@@ -47,6 +47,21 @@ TEST(PointIndex, NearestAndWithinMatchBruteForce) {
   EXPECT_EQ(PointIndex(core::Points(0, 3)).nearest(origin).index, -1);
 }
 
+TEST(PointIndex, SurfaceNormalsOfAPlaneAndNoneOnALine) {
+  core::Points plane = random_cloud(400, 4.f, 5);
+  plane.col(2) = (0.5f * plane.col(0)).array() + 1.f;  // z = x/2 + 1: normal ±(−1, 0, 2)/√5
+  const PointIndex on_plane(plane);
+  std::vector<std::int64_t> scratch;
+  Eigen::Vector3d normal;
+  for (std::int64_t i = 0; i < 400; i += 37) {
+    ASSERT_TRUE(fit_surface_normal(on_plane, i, 12, scratch, normal));
+    EXPECT_NEAR(std::abs(normal.dot(Eigen::Vector3d(-1, 0, 2).normalized())), 1.0, 1e-4);
+  }
+  core::Points line(100, 3);
+  for (Eigen::Index i = 0; i < 100; ++i) line.row(i) << 0.05f * static_cast<float>(i), 1.f, 2.f;
+  EXPECT_FALSE(fit_surface_normal(PointIndex(line), 50, 12, scratch, normal));
+}
+
 // Reference: union-find over every pair within the radius, labelled by the documented rule.
 std::vector<std::int32_t> brute_force_clusters(const core::Points& p, double radius, std::int64_t min_points) {
   const auto n = static_cast<std::size_t>(p.rows());
@@ -162,6 +177,58 @@ TEST(ClusterRefinement, RecoversAMovingObjectAndSilencesNoiseOnStaticStructure) 
   EXPECT_EQ(stats.ego_kept, 1);
   EXPECT_LT(with_ego.topRows(3000).cwiseAbs().maxCoeff(), 1e-6f);
   EXPECT_LT((with_ego.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
+}
+
+TEST(ClusterRefinement, KeepsTheEgoMotionWhereTheSurfacesDoNotPinTheSearchedMotionDown) {
+  // A static flat panel seen edge-on to the sensor's travel (the side of a parked car): frame 2 sees it 0.5 m
+  // further along, as a crop that moves with the sensor does, so sliding it 0.5 m along itself fits frame 2
+  // better than the ego motion. A box moving along x, whose x faces pin that motion down. A line of points (a
+  // scan ring, no surface normals) moving across itself.
+  const auto panel = [](float x0, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    core::Points p(2000, 3);
+    for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) << x0 + 4.f * u(rng), 3.f, 1.5f * u(rng);
+    return p;
+  };
+  const core::Points panel1 = panel(0.f, 1), panel2 = panel(0.5f, 2);
+  const Eigen::Vector3f car_lo(-2.f, -6.f, 0.2f), car_hi(2.f, -4.f, 1.6f);
+  const Eigen::Vector3f car_shift(0.6f, 0.f, 0.f);
+  const core::Points car1 = box_surface(car_lo, car_hi, 1500, 3, 2);
+  const core::Points car2 = box_surface(car_lo + car_shift, car_hi + car_shift, 1500, 4, 2);
+  core::Points ring1(200, 3);
+  for (Eigen::Index i = 0; i < 200; ++i) ring1.row(i) << -10.f, -12.f + 0.02f * static_cast<float>(i), 1.f;
+  const core::Points ring2 = ring1.rowwise() + Eigen::RowVector3f(0.4f, 0.f, 0.f);
+  core::Points pos1(3700, 3), pos2(3700, 3), flow(3700, 3);
+  pos1 << panel1, car1, ring1;
+  pos2 << panel2, car2, ring2;
+  // The estimate slides the panel, and has the box's and the ring's motion.
+  flow.topRows(2000).rowwise() = Eigen::RowVector3f(0.5f, 0.f, 0.f);
+  flow.middleRows(2000, 1500).rowwise() = car_shift.transpose();
+  flow.bottomRows(200).rowwise() = Eigen::RowVector3f(0.4f, 0.f, 0.f);
+  const RigidMotion ego;
+  ClusterRefinementOptions options;
+  options.search_radius = 0;  // the estimate's own motions only
+
+  ClusterRefinementStats stats;
+  const core::Points slid = refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego);
+  ASSERT_EQ(stats.clusters, 3);
+  EXPECT_EQ(stats.unconstrained, 0);
+  EXPECT_GT(slid.topRows(2000).col(0).mean(), 0.3f);  // without the test the panel slides
+
+  options.min_constraint = 0.05;
+  const core::Points refined = refine_flow_by_clusters(pos1, flow, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.unconstrained, 1);
+  EXPECT_EQ(stats.ego_kept, 1);
+  EXPECT_LT(refined.topRows(2000).cwiseAbs().maxCoeff(), 1e-6f);
+  // The box keeps its own motion (the ego motion is 0.6 m away from it).
+  EXPECT_LT((refined.middleRows(2000, 1500).rowwise() - car_shift.transpose()).rowwise().norm().mean(), 0.05);
+  EXPECT_LT((refined.bottomRows(200).rowwise() - Eigen::RowVector3f(0.4f, 0.f, 0.f)).rowwise().norm().maxCoeff(),
+            0.02);  // no normals: nothing known against its motion
+
+  // Without an ego motion there is nothing to fall back to: the test is not applied.
+  refine_flow_by_clusters(pos1, flow, pos2, options, &stats);
+  EXPECT_EQ(stats.unconstrained, 0);
 }
 
 TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillWithTheEgoMotion) {

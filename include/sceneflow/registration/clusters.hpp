@@ -46,15 +46,28 @@ struct ClusterRefinementOptions {
   /// estimate that has learned which points move (a network with a motion gate, whose residual is near zero on
   /// static points) can, and this lets it decide which clusters the search may move.
   double min_estimated_motion = 0.0;
+  /// With an ego motion: a cluster wider than this (m, the diagonal of its horizontal bounding box) keeps the
+  /// ego motion, and no motion is searched for it (0: no limit). What moves on a road is at most a bus or a
+  /// lorry long; walls, fences and rows of parked cars linked into one cluster are longer, and ICP can slide them
+  /// along the sampling pattern by as much as the sensor moved.
+  double max_extent = 0.0;
+  /// With an ego motion: a motion other than the ego motion is kept only where the cluster's surfaces pin it
+  /// down, i.e. the mean of (n·d)² over the cluster's surface normals n (PCA of `icp.normal_neighbours` points),
+  /// d the direction of the cluster's mean departure from the ego motion, is at least this (0: no test). A flat
+  /// side seen along its length (a parked car beside the sensor, a wall) does not constrain a slide along it, and
+  /// since the sampling of a sweep moves with the sensor, ICP slides it that way.
+  double min_constraint = 0.0;
 };
 
 struct ClusterRefinementStats {
-  std::int64_t clusters = 0;       ///< clusters refined
-  std::int64_t icp_chosen = 0;     ///< of which ICP's motion explained the cluster better than the fit
-  std::int64_t ego_kept = 0;       ///< of which kept the ego motion (only with one)
+  std::int64_t clusters = 0;           ///< clusters refined
+  std::int64_t icp_chosen = 0;         ///< of which ICP's motion explained the cluster better than the fit
+  std::int64_t ego_kept = 0;           ///< of which kept the ego motion (only with one)
   std::int64_t still_by_estimate = 0;  ///< of those, by min_estimated_motion, without a search
+  std::int64_t still_by_extent = 0;    ///< of those, wider than max_extent, without a search
+  std::int64_t unconstrained = 0;      ///< of those, whose searched motion min_constraint rejected
   std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
-  std::int64_t points_refined = 0;  ///< points in refined clusters
+  std::int64_t points_refined = 0;     ///< points in refined clusters
 };
 
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and

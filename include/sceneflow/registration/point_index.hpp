@@ -40,4 +40,10 @@ class PointIndex {
   std::unique_ptr<Tree> tree_;
 };
 
+/// The unit surface normal at indexed point i: the direction of least spread of its `neighbours` nearest
+/// indexed points (PCA). False where they are not a surface: spread in one direction only (the points of one
+/// scan ring, a line), or not flat in the third. `scratch` holds the neighbour indices between calls.
+bool fit_surface_normal(const PointIndex& index, std::int64_t i, int neighbours, std::vector<std::int64_t>& scratch,
+                        Eigen::Vector3d& normal);
+
 }  // namespace sceneflow::registration
