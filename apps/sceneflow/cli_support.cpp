@@ -125,6 +125,14 @@ void add_icp_metric_option(CLI::App* cmd, std::string& metric) {
       ->capture_default_str();
 }
 
+void add_icp_voxel_option(CLI::App* cmd, double& voxel) {
+  cmd->add_option("--icp-voxel", voxel,
+                  "ICP of the ego motion (--baseline icp, --ego-motion icp) on one point per voxel of this side "
+                  "(m), so that near surfaces, sampled far more densely, weigh no more than far ones (0: every point)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 void add_ground_options(CLI::App* cmd, std::string& ground, float& height_threshold, const std::string& help) {
   cmd->add_option("--ground", ground, help + ": none, height, ransac or labels")
       ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))

@@ -44,6 +44,8 @@ void add_ground_options(CLI::App* cmd, std::string& ground, float& height_thresh
 
 /// --icp-metric point-to-plane|point-to-point: what ICP (the baseline and --ego-motion icp) minimises.
 void add_icp_metric_option(CLI::App* cmd, std::string& metric);
+/// --icp-voxel: IcpOptions::voxel_size of the ego motion's ICP.
+void add_icp_voxel_option(CLI::App* cmd, double& voxel);
 
 /// One log of a log folder, with the name its outputs go under ("" for a single log).
 struct NamedLog {

@@ -33,6 +33,7 @@ struct EvalArgs {
   std::vector<std::string> baselines;
   std::vector<std::string> ego_motions;
   std::string icp_metric = "point-to-plane";
+  double icp_voxel = 0.0;
   std::vector<std::string> refinements;
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   infer::NsfpOptions nsfp;
@@ -175,6 +176,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"max_range", a.max_range},
             {"fov", a.fov},
             {"icp_metric", a.icp_metric},
+            {"icp_voxel", a.icp_voxel},
             {"drop_non_finite", a.drop_non_finite},
             {"threads", global.threads},
             {"nsfp_iterations", a.nsfp.max_iterations},
@@ -202,6 +204,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.fov_deg = a.fov;
   inference.device = checked_device(global);
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
+  inference.ego.icp.voxel_size = a.icp_voxel;
   nn::configure_allocator();
 
   std::vector<Stage> stages;
@@ -299,6 +302,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
                         {"methods", nlohmann::json::array()}};
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
   out["icp_metric"] = a.icp_metric;
+  out["icp_voxel"] = a.icp_voxel;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
 
   // Pair by pair: each file is read once, each stage predicts once, and every method is scored on it. With a
@@ -425,6 +429,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "icp (ICP of the non-ground points), poses (the poses stored in the pair files)")
       ->check(CLI::IsMember({"none", "icp", "poses"}));
   add_icp_metric_option(cmd, a->icp_metric);
+  add_icp_voxel_option(cmd, a->icp_voxel);
   cmd->add_option("--refine", a->refinements,
                   "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
                   "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "

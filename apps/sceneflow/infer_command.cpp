@@ -48,6 +48,7 @@ struct InferArgs {
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
   std::string icp_metric = "point-to-plane";
+  double icp_voxel = 0.0;
   std::string refine = "none";
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   double max_range = 0.0;
@@ -143,6 +144,7 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.ground_flow = infer::parse_ground_flow(a.ground_flow, "--ground-flow");
   o.ego.source = registration::parse_ego_motion(a.ego_motion, "--ego-motion");
   o.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
+  o.ego.icp.voxel_size = a.icp_voxel;
   o.max_range_m = a.max_range;
   o.fov_deg = a.fov;
   o.device = checked_device(global);
@@ -405,6 +407,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"none", "icp", "poses"}))
       ->capture_default_str();
   add_icp_metric_option(cmd, a->icp_metric);
+  add_icp_voxel_option(cmd, a->icp_voxel);
   add_network_domain_options(cmd, a->max_range, a->fov);
   cmd->add_option("--refine", a->refine,
                   "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <random>
+#include <vector>
 
 #include "sceneflow/core/error.hpp"
 #include "support/rigid_motions.hpp"
@@ -140,6 +141,35 @@ TEST(Icp, RobustPointToPlaneIgnoresAnObjectThatMoved) {
   IcpOptions plain = with_metric(IcpMetric::kPointToPlane);
   plain.robust_scale = 0.0;  // every pair within the limit weighs alike: the box pulls again
   EXPECT_GT(motion_error(icp_rigid_motion(source, target, plain), truth, walls), 2.0 * plane);
+}
+
+TEST(Icp, VoxelsKeepADenselySampledNearObjectFromOutweighingTheScene) {
+  // The room moves by the ego motion; a box near the sensor, sampled ten times as densely as the room and
+  // holding most of the points, moves with the sensor (a car driving alongside). Point by point it wins; one
+  // point per 0.5 m voxel, the room does.
+  const RigidMotion truth = yaw_motion(0.005f, {0.2f, 0.f, 0.f});  // under half the room's 0.5 m grid
+  const core::Points room = gridded_room(0.f, false);
+  std::vector<Eigen::Vector3f> box;
+  for (int a = 0; a <= 50; ++a) {
+    for (int b = 0; b <= 50; ++b) {
+      for (int c = 0; c <= 50; ++c) {
+        if (a % 50 != 0 && b % 50 != 0 && c % 50 != 0) continue;  // faces only, 2 cm apart
+        box.emplace_back(1.f + 0.02f * static_cast<float>(a), -3.f + 0.02f * static_cast<float>(b),
+                         -2.f + 0.02f * static_cast<float>(c));
+      }
+    }
+  }
+  core::Points source(room.rows() + static_cast<Eigen::Index>(box.size()), 3);
+  source.topRows(room.rows()) = room;
+  for (std::size_t i = 0; i < box.size(); ++i) source.row(room.rows() + static_cast<Eigen::Index>(i)) = box[i];
+  core::Points target = source;
+  target.topRows(room.rows()) = truth.apply(room);
+  ASSERT_GT(source.rows() - room.rows(), 5 * room.rows());
+
+  IcpOptions o;
+  EXPECT_GT(motion_error(icp_rigid_motion(source, target, o), truth, room), 0.1);
+  o.voxel_size = 0.5;
+  EXPECT_LT(motion_error(icp_rigid_motion(source, target, o), truth, room), 0.005);
 }
 
 TEST(Icp, MetricNamesParseAndUnknownOnesNameTheKey) {

@@ -43,6 +43,12 @@ struct IcpOptions {
   /// Point-to-plane: scale σ (m) of the Geman-McClure weights σ⁴/(σ² + r²)² of the residuals r, so that
   /// moving objects and mismatches stop pulling; 0 weighs every pair within the limit alike.
   double robust_scale = 0.05;
+  /// Register one point per cubic voxel of this side (m) of the source, the centroid of its points (0: every
+  /// point). A sweep samples near surfaces far more densely than far ones, so a van beside the sensor or a
+  /// large moving car can hold most of the points and pull ICP onto its own motion; per voxel, every surface
+  /// weighs by its area. (A polish on every point afterwards undoes it: a dense surface that slides along
+  /// itself is within any final distance.) Only the identity-start overload below (the ego motion) applies it.
+  double voxel_size = 0.0;
 };
 
 /// Rigid motion T with T·source ≈ target, from the identity: nearest target point of each moved source
