@@ -231,7 +231,7 @@ TEST(ClusterRefinement, KeepsTheEgoMotionWhereTheSurfacesDoNotPinTheSearchedMoti
   EXPECT_EQ(stats.unconstrained, 0);
 }
 
-TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillWithTheEgoMotion) {
+TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillOrTooWideToMoveWithTheEgoMotion) {
   // A wall and a moving box as above; the estimate has the wall still (1 cm of noise) and half the box's
   // motion. With min_estimated_motion the wall keeps the ego motion without a search, the box is refined.
   const Eigen::Vector3f wall_lo(-6.f, 5.f, 0.f), wall_hi(6.f, 5.4f, 2.5f);
@@ -278,6 +278,20 @@ TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillWithTheEgoMotion) {
   // Without an ego motion there is nothing to keep: the threshold is not applied.
   refine_flow_by_clusters(pos1, flow, pos2, options, &stats);
   EXPECT_EQ(stats.still_by_estimate, 0);
+
+  // max_extent: the wall (12 m wide) keeps the ego motion unsearched whatever its estimate says; the box (4 m)
+  // is refined.
+  ClusterRefinementOptions wide;
+  wide.max_extent = 10.0;
+  core::Points pushed = flow;
+  pushed.topRows(3000).rowwise() = Eigen::RowVector3f(0.5f, 0.f, 0.f);
+  const core::Points kept = refine_flow_by_clusters(pos1, pushed, pos2, wide, &stats, &ego);
+  EXPECT_EQ(stats.still_by_extent, 1);
+  EXPECT_LT(kept.topRows(3000).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_LT((kept.bottomRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
+  wide.max_extent = 13.0;  // wider than the wall's diagonal (12.01 m)
+  refine_flow_by_clusters(pos1, pushed, pos2, wide, &stats, &ego);
+  EXPECT_EQ(stats.still_by_extent, 0);
 }
 
 TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoClusters) {
