@@ -268,16 +268,15 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
     const core::Points at_ego = ego_motion ? ego_motion->apply(source) : core::Points();
-    if (ego_motion && still_by_estimate(rows, moved, at_ego, informed, options.min_estimated_motion)) {
+    // Clusters the estimate calls still, or too wide to be one moving thing, keep the ego motion unsearched.
+    const bool by_estimate =
+        ego_motion && still_by_estimate(rows, moved, at_ego, informed, options.min_estimated_motion);
+    const bool by_extent = ego_motion && !by_estimate && still_by_extent(source, options.max_extent);
+    if (by_estimate || by_extent) {
       assign(rows, source, at_ego);
       ++local.ego_kept;
-      ++local.still_by_estimate;
-      continue;
-    }
-    if (ego_motion && still_by_extent(source, options.max_extent)) {
-      assign(rows, source, at_ego);
-      ++local.ego_kept;
-      ++local.still_by_extent;
+      local.still_by_estimate += by_estimate ? 1 : 0;
+      local.still_by_extent += by_extent ? 1 : 0;
       continue;
     }
     const RigidMotion fit = fit_rigid_motion(source, moved);
