@@ -3,9 +3,11 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <fmt/core.h>
+#include <fmt/ranges.h>
 #include <torch/csrc/autograd/grad_mode.h>
 #include <torch/optim/adam.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -93,22 +95,51 @@ void check_resume_config(const json& stored, const json& given) {
   }
 }
 
-// A gated copy of an ungated model (same shape otherwise): every weight and buffer copied, the gate new. Shapes
-// that differ otherwise are left for the caller's structural check to report.
-nn::FlowNet3D with_new_motion_gate(const nn::FlowNet3D& from) {
-  nn::FlowNet3DOptions options = from->options();
-  options.motion_gate(true);
-  nn::FlowNet3D gated(options);
+// The options that decide the weights' shapes: structural() less each level's sampling (centre count, neighbour
+// count, radius, ball or kNN), which change what a layer sees but none of its weights.
+json weight_shapes(const nn::FlowNet3DOptions& options) {
+  json j = structural(options);
+  for (auto& level : j) {
+    if (!level.is_object()) continue;
+    for (const char* key : {"npoint", "nsample", "radius", "knn"}) level.erase(key);
+  }
+  return j;
+}
+
+// Every dotted key where two JSON objects differ, as "key a -> b".
+void list_differences(const json& a, const json& b, const std::string& prefix, std::vector<std::string>& out) {
+  if (a.is_object() && b.is_object()) {
+    for (const auto& item : a.items()) {
+      list_differences(item.value(), b.contains(item.key()) ? b.at(item.key()) : json(), prefix + "." + item.key(),
+                       out);
+    }
+    for (const auto& item : b.items()) {
+      if (!a.contains(item.key())) list_differences(json(), item.value(), prefix + "." + item.key(), out);
+    }
+    return;
+  }
+  if (a != b) out.push_back(fmt::format("{} {} -> {}", prefix, a.dump(), b.dump()));
+}
+
+// The --init network rebuilt with the config's sampling options (and a new motion gate where the config has one
+// and the file not): every weight and buffer copied by name, the gate new. The file's init_seed is kept, so a
+// gate added to the same file starts the same. Shapes that differ otherwise are left for the caller's structural
+// check to report.
+nn::FlowNet3D rebuilt_for(const nn::FlowNet3D& from, const nn::FlowNet3DOptions& config) {
+  json options = nn::flownet3d_options_to_json(config);
+  options["init_seed"] = from->options().init_seed();
+  options["bn_momentum"] = from->options().bn_momentum();
+  nn::FlowNet3D rebuilt(nn::flownet3d_options_from_json(options));
   at::NoGradGuard no_grad;
   const auto params = from->named_parameters(true);
-  for (auto& p : gated->named_parameters(true)) {
+  for (auto& p : rebuilt->named_parameters(true)) {
     if (const at::Tensor* source = params.find(p.key())) p.value().copy_(*source);
   }
   const auto buffers = from->named_buffers(true);
-  for (auto& b : gated->named_buffers(true)) {
+  for (auto& b : rebuilt->named_buffers(true)) {
     if (const at::Tensor* source = buffers.find(b.key())) b.value().copy_(*source);
   }
-  return gated;
+  return rebuilt;
 }
 
 bool parameters_finite(const nn::FlowNet3D& model) {
@@ -299,15 +330,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   nn::FlowNet3D model{nullptr};
   if (!options.init_model.empty()) {
     model = nn::load_model(options.init_model);
-    if (config.model && config.model->motion_gate() && !model->options().motion_gate()) {
-      model = with_new_motion_gate(model);
-      if (root) {
-        fmt::print(stderr, "{}: a new motion gate is added to its weights (open: sigmoid({}))\n", options.init_model,
-                   nn::FlowNet3DImpl::kGateOpenLogit);
-      }
-    }
     if (config.model) {
-      const json want = structural(*config.model), have = structural(model->options());
+      json want = weight_shapes(*config.model), have = weight_shapes(model->options());
+      const bool new_gate = config.model->motion_gate() && !model->options().motion_gate();
+      if (new_gate) have["motion_gate"] = true;
       const std::string d = first_difference(want, have, "model");
       if (!d.empty()) {
         throw core::FileError(
@@ -315,6 +341,22 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
             fmt::format("was built with other options than the config's model section ({}: {} in "
                         "the file, {} in the config)",
                         d, value_at(json{{"model", have}}, d).dump(), value_at(json{{"model", want}}, d).dump()));
+      }
+      std::vector<std::string> sampling;
+      list_differences(structural(model->options()), structural(*config.model), "model", sampling);
+      if (!sampling.empty()) {
+        model = rebuilt_for(model, *config.model);
+        if (root && new_gate) {
+          fmt::print(stderr, "{}: a new motion gate is added to its weights (open: sigmoid({}))\n", options.init_model,
+                     nn::FlowNet3DImpl::kGateOpenLogit);
+        }
+        sampling.erase(std::remove_if(sampling.begin(), sampling.end(),
+                                      [](const std::string& s) { return s.rfind("model.motion_gate ", 0) == 0; }),
+                       sampling.end());
+        if (root && !sampling.empty()) {
+          fmt::print(stderr, "{}: its weights run with the config's sampling: {}\n", options.init_model,
+                     fmt::join(sampling, ", "));
+        }
       }
       model->set_bn_momentum(config.model->bn_momentum());
     }

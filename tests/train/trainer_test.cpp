@@ -263,6 +263,48 @@ TEST(Trainer, StageInitialisationStartsFromTheGivenModel) {
   EXPECT_TRUE(at::allclose(after[0], before[0], 0, 1e-6));
 }
 
+TEST(Trainer, AnInitModelRunsWithTheConfigsSamplingAndKeepsEveryWeight) {
+  const test::TempDir dir("resample");
+  test::write_pairs(dir.path() / "pairs", 4, 80, 131);
+  nn::FlowNet3D pretrained(test::small_options().init_seed(79));
+  nn::save_model(pretrained, dir.str("pre.pt"));
+  json config = test::small_config(dir.str("pairs"), "supervised");
+  json model = nn::flownet3d_options_to_json(test::small_options().init_seed(79).motion_gate(true));
+  const std::int64_t npoint = model["sa2"]["npoint"].get<std::int64_t>() / 2;
+  model["sa2"]["npoint"] = npoint;
+  model["sa2"]["knn"] = true;
+  model["flow_embedding"]["radius"] = 2.5 * model["flow_embedding"]["radius"].get<double>();
+  config["model"] = model;
+  config["optim"]["lr"] = 1e-12;  // the weights barely move: they must be the pre-trained ones
+  config["schedule"]["steps"] = 1;
+  TrainRunOptions options = run_options(dir.str("run"));
+  options.init_model = dir.str("pre.pt");
+  run_training(config, options);
+
+  nn::FlowNet3D trained = nn::load_model(dir.str("run") + "/model-last.pt");
+  EXPECT_EQ(trained->options().sa2().npoint(), npoint);
+  EXPECT_TRUE(trained->options().sa2().knn());
+  EXPECT_DOUBLE_EQ(trained->options().flow_embedding().radius(), model["flow_embedding"]["radius"].get<double>());
+  EXPECT_TRUE(trained->options().motion_gate());
+  const auto before = pretrained->named_parameters(true);
+  std::size_t copied = 0;
+  for (const auto& p : trained->named_parameters(true)) {
+    if (p.key().rfind("gate.", 0) == 0) continue;
+    ASSERT_NE(before.find(p.key()), nullptr) << p.key();
+    EXPECT_TRUE(at::allclose(p.value(), before[p.key()], 0, 1e-6)) << p.key();
+    ++copied;
+  }
+  EXPECT_EQ(copied, pretrained->parameters().size());
+
+  // A width is not sampling: still refused, naming the first difference.
+  json wider = config;
+  wider["model"]["sa2"]["mlp"][0] = wider["model"]["sa2"]["mlp"][0].get<int>() + 1;
+  TrainRunOptions wider_run = run_options(dir.str("wider"));
+  wider_run.init_model = dir.str("pre.pt");
+  const std::string refused = dir.str("pre.pt") + ": was built with other options than the config's model section";
+  EXPECT_EQ(error_of(wider, wider_run).rfind(refused + " (model.sa2.mlp: ", 0), 0u) << error_of(wider, wider_run);
+}
+
 TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGateTerm) {
   const test::TempDir dir("gate");
   test::write_pairs(dir.path() / "pairs", 4, 80, 121);
