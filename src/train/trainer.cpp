@@ -7,7 +7,6 @@
 #include <torch/csrc/autograd/grad_mode.h>
 #include <torch/optim/adam.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -49,21 +48,31 @@ json structural(const nn::FlowNet3DOptions& options) {
   return j;
 }
 
-// The first key (dotted) where two JSON values differ, or "" when equal.
-std::string first_difference(const json& a, const json& b, const std::string& prefix) {
+// Every dotted key where two JSON values differ: a's keys in order, then those only b has; "(value)" for two
+// different non-objects at the top.
+void collect_differences(const json& a, const json& b, const std::string& prefix, std::vector<std::string>& out) {
   if (a.is_object() && b.is_object()) {
     for (const auto& item : a.items()) {
       const std::string key = prefix.empty() ? item.key() : prefix + "." + item.key();
-      if (!b.contains(item.key())) return key;
-      const std::string d = first_difference(item.value(), b.at(item.key()), key);
-      if (!d.empty()) return d;
+      if (!b.contains(item.key())) {
+        out.push_back(key);
+      } else {
+        collect_differences(item.value(), b.at(item.key()), key, out);
+      }
     }
     for (const auto& item : b.items()) {
-      if (!a.contains(item.key())) return prefix.empty() ? item.key() : prefix + "." + item.key();
+      if (!a.contains(item.key())) out.push_back(prefix.empty() ? item.key() : prefix + "." + item.key());
     }
-    return "";
+    return;
   }
-  return a == b ? "" : (prefix.empty() ? "(value)" : prefix);
+  if (a != b) out.push_back(prefix.empty() ? "(value)" : prefix);
+}
+
+// The first key (dotted) where two JSON values differ, or "" when equal.
+std::string first_difference(const json& a, const json& b, const std::string& prefix) {
+  std::vector<std::string> keys;
+  collect_differences(a, b, prefix, keys);
+  return keys.empty() ? "" : keys.front();
 }
 
 json value_at(const json& j, const std::string& dotted) {
@@ -106,30 +115,14 @@ json weight_shapes(const nn::FlowNet3DOptions& options) {
   return j;
 }
 
-// Every dotted key where two JSON objects differ, as "key a -> b".
-void list_differences(const json& a, const json& b, const std::string& prefix, std::vector<std::string>& out) {
-  if (a.is_object() && b.is_object()) {
-    for (const auto& item : a.items()) {
-      list_differences(item.value(), b.contains(item.key()) ? b.at(item.key()) : json(), prefix + "." + item.key(),
-                       out);
-    }
-    for (const auto& item : b.items()) {
-      if (!a.contains(item.key())) list_differences(json(), item.value(), prefix + "." + item.key(), out);
-    }
-    return;
-  }
-  if (a != b) out.push_back(fmt::format("{} {} -> {}", prefix, a.dump(), b.dump()));
-}
-
 // The --init network rebuilt with the config's sampling options (and a new motion gate where the config has one
 // and the file not): every weight and buffer copied by name, the gate new. The file's init_seed is kept, so a
 // gate added to the same file starts the same. Shapes that differ otherwise are left for the caller's structural
 // check to report.
 nn::FlowNet3D rebuilt_for(const nn::FlowNet3D& from, const nn::FlowNet3DOptions& config) {
-  json options = nn::flownet3d_options_to_json(config);
-  options["init_seed"] = from->options().init_seed();
-  options["bn_momentum"] = from->options().bn_momentum();
-  nn::FlowNet3D rebuilt(nn::flownet3d_options_from_json(options));
+  nn::FlowNet3DOptions options = config;
+  options.init_seed(from->options().init_seed()).bn_momentum(from->options().bn_momentum());
+  nn::FlowNet3D rebuilt(options);
   at::NoGradGuard no_grad;
   const auto params = from->named_parameters(true);
   for (auto& p : rebuilt->named_parameters(true)) {
@@ -342,17 +335,21 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
                         "the file, {} in the config)",
                         d, value_at(json{{"model", have}}, d).dump(), value_at(json{{"model", want}}, d).dump()));
       }
-      std::vector<std::string> sampling;
-      list_differences(structural(model->options()), structural(*config.model), "model", sampling);
-      if (!sampling.empty()) {
+      const json file = structural(model->options()), wanted = structural(*config.model);
+      std::vector<std::string> changed;
+      collect_differences(file, wanted, "model", changed);
+      if (!changed.empty()) {
         model = rebuilt_for(model, *config.model);
+        std::vector<std::string> sampling;
+        for (const std::string& key : changed) {
+          if (key == "model.motion_gate") continue;
+          sampling.push_back(fmt::format("{} {} -> {}", key, value_at(json{{"model", file}}, key).dump(),
+                                         value_at(json{{"model", wanted}}, key).dump()));
+        }
         if (root && new_gate) {
           fmt::print(stderr, "{}: a new motion gate is added to its weights (open: sigmoid({}))\n", options.init_model,
                      nn::FlowNet3DImpl::kGateOpenLogit);
         }
-        sampling.erase(std::remove_if(sampling.begin(), sampling.end(),
-                                      [](const std::string& s) { return s.rfind("model.motion_gate ", 0) == 0; }),
-                       sampling.end());
         if (root && !sampling.empty()) {
           fmt::print(stderr, "{}: its weights run with the config's sampling: {}\n", options.init_model,
                      fmt::join(sampling, ", "));

@@ -263,6 +263,19 @@ TEST(Trainer, StageInitialisationStartsFromTheGivenModel) {
   EXPECT_TRUE(at::allclose(after[0], before[0], 0, 1e-6));
 }
 
+// Every weight of `trained` outside its motion gate equals `pretrained`'s, and every pre-trained weight is there.
+void expect_pretrained_weights(const nn::FlowNet3D& trained, const nn::FlowNet3D& pretrained) {
+  const auto before = pretrained->named_parameters(true);
+  std::size_t copied = 0;
+  for (const auto& p : trained->named_parameters(true)) {
+    if (p.key().rfind("gate.", 0) == 0) continue;
+    ASSERT_NE(before.find(p.key()), nullptr) << p.key();
+    EXPECT_TRUE(at::allclose(p.value(), before[p.key()], 0, 1e-6)) << p.key();
+    ++copied;
+  }
+  EXPECT_EQ(copied, pretrained->parameters().size());
+}
+
 TEST(Trainer, AnInitModelRunsWithTheConfigsSamplingAndKeepsEveryWeight) {
   const test::TempDir dir("resample");
   test::write_pairs(dir.path() / "pairs", 4, 80, 131);
@@ -286,15 +299,7 @@ TEST(Trainer, AnInitModelRunsWithTheConfigsSamplingAndKeepsEveryWeight) {
   EXPECT_TRUE(trained->options().sa2().knn());
   EXPECT_DOUBLE_EQ(trained->options().flow_embedding().radius(), model["flow_embedding"]["radius"].get<double>());
   EXPECT_TRUE(trained->options().motion_gate());
-  const auto before = pretrained->named_parameters(true);
-  std::size_t copied = 0;
-  for (const auto& p : trained->named_parameters(true)) {
-    if (p.key().rfind("gate.", 0) == 0) continue;
-    ASSERT_NE(before.find(p.key()), nullptr) << p.key();
-    EXPECT_TRUE(at::allclose(p.value(), before[p.key()], 0, 1e-6)) << p.key();
-    ++copied;
-  }
-  EXPECT_EQ(copied, pretrained->parameters().size());
+  expect_pretrained_weights(trained, pretrained);
 
   // A width is not sampling: still refused, naming the first difference.
   json wider = config;
@@ -321,18 +326,12 @@ TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGat
 
   nn::FlowNet3D trained = nn::load_model(dir.str("run") + "/model-last.pt");
   ASSERT_TRUE(trained->options().motion_gate());
-  const auto before = pretrained->named_parameters(true);
-  std::size_t copied = 0;
+  expect_pretrained_weights(trained, pretrained);
   for (const auto& p : trained->named_parameters(true)) {
-    if (p.key().rfind("gate.", 0) == 0) {
-      EXPECT_NEAR(p.value().abs().max().item<double>(), p.key() == "gate.conv0_bias" ? 3.0 : 0.0, 1e-6) << p.key();
-      continue;
-    }
-    ASSERT_NE(before.find(p.key()), nullptr) << p.key();
-    EXPECT_TRUE(at::allclose(p.value(), before[p.key()], 0, 1e-6)) << p.key();
-    ++copied;
+    if (p.key().rfind("gate.", 0) != 0) continue;
+    EXPECT_NEAR(p.value().abs().max().item<double>(), p.key() == "gate.conv0_bias" ? 3.0 : 0.0, 1e-6) << p.key();
   }
-  EXPECT_EQ(copied, pretrained->parameters().size());
+  const auto before = pretrained->named_parameters(true);
   // The gate term is logged and is part of the loss: supervised + 0.5 · gate.
   const auto log = read_log(dir.str("run"), "train");
   ASSERT_EQ(log.size(), 2u);
