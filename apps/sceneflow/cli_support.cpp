@@ -71,6 +71,14 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
       ->capture_default_str();
 }
 
+void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold) {
+  cmd->add_option("--gate-threshold", gate_threshold,
+                  "For a model with a motion gate: points whose gate is below this get no residual flow at all "
+                  "(0: the soft gate as trained)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+}
+
 std::int64_t peak_memory_bytes() {
   std::FILE* f = std::fopen("/proc/self/status", "r");
   if (f == nullptr) return 0;

@@ -34,6 +34,10 @@ std::string checked_device(const GlobalOptions& options);
 /// the commands that run a model.
 void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_deg);
 
+/// --gate-threshold: a hard decision of a gated model's motion gate (infer::InferenceOptions::gate_threshold);
+/// shared by infer and eval.
+void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold);
+
 /// The settings of the refinements: --tto-steps, --tto-lr, --tto-batch (`--refine tto`, infer/test_time.hpp) and
 /// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);

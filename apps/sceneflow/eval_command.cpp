@@ -39,6 +39,7 @@ struct EvalArgs {
   infer::NsfpOptions nsfp;
   double max_range = 0.0;
   double fov = 360.0;
+  double gate_threshold = 0.0;
   std::string mean_flow_from;
   std::string protocol = "chunks";
   std::int64_t num_points = 2048;
@@ -175,6 +176,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"moving_threshold", a.moving_threshold},
             {"max_range", a.max_range},
             {"fov", a.fov},
+            {"gate_threshold", a.gate_threshold},
             {"icp_metric", a.icp_metric},
             {"icp_voxel", a.icp_voxel},
             {"drop_non_finite", a.drop_non_finite},
@@ -202,6 +204,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.ground = ground;
   inference.max_range_m = a.max_range;
   inference.fov_deg = a.fov;
+  inference.gate_threshold = a.gate_threshold;
   inference.device = checked_device(global);
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   inference.ego.icp.voxel_size = a.icp_voxel;
@@ -224,6 +227,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     if (model->options().sa1().npoint() > a.num_points) {
       throw CLI::ValidationError("--num-points", fmt::format("{} is below the model's sa1.npoint ({}) for {}",
                                                              a.num_points, model->options().sa1().npoint(), path));
+    }
+    if (a.gate_threshold > 0 && !model->options().motion_gate()) {
+      throw CLI::ValidationError("--gate-threshold", path + " has no motion gate");
     }
     const std::vector<std::string> egos = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
     for (const std::string& ego : egos) {
@@ -464,6 +470,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
+  add_gate_threshold_option(cmd, a->gate_threshold);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
   cmd->add_option("--journal", a->journal,
                   "Write each pair's scores to this file as soon as they are made; the same command run again "

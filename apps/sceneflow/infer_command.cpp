@@ -53,6 +53,7 @@ struct InferArgs {
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   double max_range = 0.0;
   double fov = 360.0;
+  double gate_threshold = 0.0;
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
@@ -147,6 +148,7 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.ego.icp.voxel_size = a.icp_voxel;
   o.max_range_m = a.max_range;
   o.fov_deg = a.fov;
+  o.gate_threshold = a.gate_threshold;
   o.device = checked_device(global);
   return o;
 }
@@ -293,6 +295,10 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   nn::configure_allocator();
   std::optional<nn::FlowNet3D> loaded;
   if (!a.model.empty()) loaded.emplace(nn::load_model(a.model));
+  if (a.gate_threshold > 0 && !(loaded && (*loaded)->options().motion_gate())) {
+    throw CLI::ValidationError("--gate-threshold",
+                               a.model.empty() ? "needs a model (--model)" : a.model + " has no motion gate");
+  }
   nn::FlowNet3D* model = loaded ? &*loaded : nullptr;
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
@@ -409,6 +415,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   add_network_domain_options(cmd, a->max_range, a->fov);
+  add_gate_threshold_option(cmd, a->gate_threshold);
   cmd->add_option("--refine", a->refine,
                   "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "
                   "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "

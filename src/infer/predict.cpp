@@ -88,8 +88,13 @@ Indices sample(const core::Points& points, std::int64_t n, Sampling sampling, st
   return Indices(p, p + n);
 }
 
-at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Tensor& pos2, const c10::Device& device) {
-  return model->forward(pos1.to(device), pos2.to(device)).to(at::kCPU).contiguous();
+at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Tensor& pos2,
+                     const InferenceOptions& options) {
+  const c10::Device device(options.device);
+  if (options.gate_threshold <= 0.0) return model->forward(pos1.to(device), pos2.to(device)).to(at::kCPU).contiguous();
+  const nn::FlowNet3DOutput out = model->forward_parts(pos1.to(device), pos2.to(device));
+  const at::Tensor open = at::sigmoid(out.gate_logit) >= options.gate_threshold;
+  return (out.flow * open.unsqueeze(2)).to(at::kCPU).contiguous();
 }
 
 // Indices of the points within options.max_range_m (horizontal; 0: any) and options.fov_deg of +x.
@@ -110,7 +115,6 @@ Indices in_domain(const core::Points& points, const InferenceOptions& options) {
 void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
                      const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
   const std::int64_t n = options.num_points;
-  const c10::Device device(options.device);
   const std::int64_t n1 = pos1.rows();
   const std::int64_t seeds = std::min(n1, std::max<std::int64_t>(1, (2 * n1 + n - 1) / n));
   std::mt19937_64 unused(0);  // farthest-point sampling draws nothing
@@ -134,7 +138,7 @@ void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core:
       std::copy_n(p2.data(), n * 3, in2.data_ptr<float>() + (k - first) * n * 3);
       patches1.push_back(std::move(idx1));
     }
-    const at::Tensor out = run_model(model, in1, in2, device);
+    const at::Tensor out = run_model(model, in1, in2, options);
     const float* src = out.data_ptr<float>();
     for (std::int64_t k = first; k < last; ++k) {
       const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
@@ -170,7 +174,6 @@ void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core:
 void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
                      const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
   const std::int64_t n = options.num_points;
-  const c10::Device device(options.device);
   const std::int64_t n1 = pos1.rows(), n2 = pos2.rows();
   flow = core::Points::Zero(n1, 3);
   predicted.assign(static_cast<std::size_t>(n1), 0);
@@ -180,7 +183,7 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
     const Indices idx1 = sample(pos1, n, options.sampling, rng);
     const Indices idx2 = sample(pos2, n, options.sampling, rng);
     const at::Tensor sampled1 = gather_windows(pos1, {idx1});
-    const at::Tensor sampled_flow = run_model(model, sampled1, gather_windows(pos2, {idx2}), device);
+    const at::Tensor sampled_flow = run_model(model, sampled1, gather_windows(pos2, {idx2}), options);
     const at::Tensor full = ops::three_interpolate(to_tensor(pos1).unsqueeze(0), sampled1, sampled_flow);
     std::copy_n(full.data_ptr<float>(), n1 * 3, flow.data());
     std::fill(predicted.begin(), predicted.end(), 1);
@@ -212,7 +215,7 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
       w1.push_back(windows[w].first);
       w2.push_back(windows[w].second);
     }
-    const at::Tensor out = run_model(model, gather_windows(pos1, w1), gather_windows(pos2, w2), device);
+    const at::Tensor out = run_model(model, gather_windows(pos1, w1), gather_windows(pos2, w2), options);
     const float* src = out.data_ptr<float>();
     for (std::size_t w = 0; w < w1.size(); ++w) {
       for (std::int64_t i = 0; i < n; ++i, src += 3) {
@@ -263,6 +266,9 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
 
 FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const NetworkInput& input,
                             const InferenceOptions& options) {
+  if (options.gate_threshold > 0.0 && !model->options().motion_gate()) {
+    throw core::ConfigError("gate_threshold", "the model has no motion gate");
+  }
   model->eval();
   at::NoGradGuard no_grad;
   model->to(c10::Device(options.device));

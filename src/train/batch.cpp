@@ -120,7 +120,19 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
       idx2 = data::farthest_point_subsample(*p2, n, uniform_index(rng, n2));
       break;
     case PointSampling::kPatch: {
-      const Eigen::Vector3f centre = p1->row(uniform_index(rng, n1)).transpose();
+      std::int64_t seed = -1;
+      if (pair.flow && !flip && data.patch_moving_share > 0.0 &&
+          std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.patch_moving_share) {
+        const auto min2 = static_cast<float>(data.patch_moving_min_m * data.patch_moving_min_m);
+        Indices moving;
+        for (std::int64_t i = 0; i < n1; ++i) {
+          if (pair.flow->row(i).squaredNorm() > min2) moving.push_back(i);
+        }
+        if (!moving.empty())
+          seed = moving[static_cast<std::size_t>(uniform_index(rng, static_cast<std::int64_t>(moving.size())))];
+      }
+      if (seed < 0) seed = uniform_index(rng, n1);
+      const Eigen::Vector3f centre = p1->row(seed).transpose();
       idx1 = data::nearest_indices(*p1, centre, n);
       idx2 = data::nearest_indices(*p2, centre, n);
       break;

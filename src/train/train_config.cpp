@@ -147,6 +147,8 @@ DataConfig read_data(const json& j) {
   r.read("ransac_inlier_distance", inlier);
   r.read("ransac_candidate_max_z", candidate_max_z);
   r.read("crop_fov_deg", d.crop_fov_deg);
+  r.read("patch_moving_share", d.patch_moving_share);
+  r.read("patch_moving_min_m", d.patch_moving_min_m);
   std::string ego = registration::to_string(d.ego_motion);
   r.read("ego_motion", ego);
   r.read("drop_non_finite", d.drop_non_finite);
@@ -171,6 +173,13 @@ DataConfig read_data(const json& j) {
   if (!(d.crop_fov_deg > 0.0 && d.crop_fov_deg <= 360.0)) {
     throw core::ConfigError("data.crop_fov_deg", fmt::format("must lie in (0, 360], got {}", d.crop_fov_deg));
   }
+  if (!(d.patch_moving_share >= 0.0 && d.patch_moving_share <= 1.0)) {
+    throw core::ConfigError("data.patch_moving_share", fmt::format("must lie in [0, 1], got {}", d.patch_moving_share));
+  }
+  if (d.patch_moving_share > 0.0 && d.sampling != PointSampling::kPatch) {
+    throw core::ConfigError("data.patch_moving_share", "needs data.sampling \"patch\"");
+  }
+  detail::require_positive("data.patch_moving_min_m", d.patch_moving_min_m);
   detail::require_at_least("data.cache_size", d.cache_size, 0);
   detail::require_at_least("data.workers", d.workers, 1);
   if (d.workers > 64) throw core::ConfigError("data.workers", fmt::format("must be <= 64, got {}", d.workers));
@@ -351,6 +360,8 @@ json train_config_to_json(const TrainConfig& c) {
                {"ransac_inlier_distance", float_value(c.data.ground.ransac.inlier_distance)},
                {"ransac_candidate_max_z", float_value(c.data.ground.ransac.candidate_max_z)},
                {"crop_fov_deg", c.data.crop_fov_deg},
+               {"patch_moving_share", c.data.patch_moving_share},
+               {"patch_moving_min_m", c.data.patch_moving_min_m},
                {"ego_motion", registration::to_string(c.data.ego_motion)},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},

@@ -385,7 +385,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   probe_sources(datasets.train, train_source);
   std::unique_ptr<ExampleSource> val_source;
   if (!datasets.val.empty()) {
-    val_source = std::make_unique<ExampleSource>(datasets.val, config.data, 0.0);
+    // Validation scores patches as the patch protocol draws them: centres uniform over the sweep.
+    DataConfig val_data = config.data;
+    val_data.patch_moving_share = 0.0;
+    val_source = std::make_unique<ExampleSource>(datasets.val, val_data, 0.0);
     probe_sources(datasets.val, *val_source);
   }
   const BestMetric best_metric = resolve_best_metric(config.schedule.best_metric, config.objective,

@@ -79,6 +79,51 @@ TEST(PredictFlow, ChunksMatchDirectRunsAndDropTheTail) {
   expect_rows_match(p.flow, 128, reference_window(model, pair, 128, 128, 128));
 }
 
+TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRest) {
+  nn::FlowNet3D model(test::small_options().motion_gate(true));
+  test::randomize_batch_norm(model, 5);
+  {
+    at::NoGradGuard no_grad;
+    model->gate->weight(0).normal_(0.0, 0.5);  // a gate that differs from point to point
+    model->gate->bias(0).zero_();
+  }
+  model->eval();
+  const core::FramePair pair = moved_pair(128, 128, 3);
+  InferenceOptions options;
+  options.protocol = Protocol::kChunks;
+  options.num_points = 128;
+
+  // Reference: the soft-gated flow and the gate of the single window, straight from the network.
+  at::Tensor flow, gate;
+  {
+    at::NoGradGuard no_grad;
+    const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
+    core::Points a = pair.pos1, b = pair.pos2;
+    a.rowwise() -= mean.transpose();
+    b.rowwise() -= mean.transpose();
+    const nn::FlowNet3DOutput out = model->forward_parts(at::from_blob(a.data(), {1, 128, 3}, at::kFloat).clone(),
+                                                         at::from_blob(b.data(), {1, 128, 3}, at::kFloat).clone());
+    flow = out.flow[0];
+    gate = at::sigmoid(out.gate_logit[0]);
+  }
+  const double threshold = gate.median().item<double>();
+  options.gate_threshold = threshold;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  int closed = 0;
+  for (std::int64_t i = 0; i < 128; ++i) {
+    const bool open = gate[i].item<double>() >= threshold;
+    closed += open ? 0 : 1;
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_NEAR(p.flow(i, c), open ? flow[i][c].item<float>() : 0.f, 1e-5f) << "point " << i;
+    }
+  }
+  EXPECT_GT(closed, 40);
+  EXPECT_LT(closed, 88);
+
+  nn::FlowNet3D ungated = small_model();
+  EXPECT_THROW(predict_flow(ungated, pair, options), core::ConfigError);
+}
+
 TEST(PredictFlow, ChunksAllCoversTheTailWithAnEndAlignedWindow) {
   nn::FlowNet3D model = small_model();
   const core::FramePair pair = moved_pair(300, 280, 2);

@@ -112,6 +112,32 @@ TEST(PrepareExample, RandomSubsetsAreDistinctPointsOfEachWholeFrameWithFlowFollo
   EXPECT_EQ(seen.size(), 30u);
 }
 
+TEST(PrepareExample, PatchesCentreOnMovingPointsAtTheConfiguredShare) {
+  // 1,000 points one metre apart on a line; the last ten move 0.2 m, the rest 0.01 m (below the 0.05 m limit).
+  core::FramePair pair = numbered_pair(1000, 1000);
+  pair.flow = core::Points::Zero(1000, 3);
+  for (int i = 0; i < 1000; ++i) (*pair.flow)(i, 2) = i >= 990 ? 0.2f : 0.01f;
+  DataConfig d;
+  d.num_points = 20;
+  d.sampling = PointSampling::kPatch;
+  const auto patches_with_motion = [&](double share) {
+    d.patch_moving_share = share;
+    int with_motion = 0;
+    for (std::uint64_t s = 0; s < 200; ++s) {
+      std::mt19937_64 rng(s);
+      const Example e = prepare_example(pair, d, false, rng);
+      with_motion += (e.flow->col(2).array() > 0.1f).any() ? 1 : 0;
+    }
+    return with_motion;
+  };
+  // Uniform centres: a patch of 20 reaches the moving end from 29 of the 1,000 centres (about 6 of 200).
+  EXPECT_LT(patches_with_motion(0.0), 20);
+  EXPECT_EQ(patches_with_motion(1.0), 200);
+  const int half = patches_with_motion(0.5);
+  EXPECT_GT(half, 70);
+  EXPECT_LT(half, 135);
+}
+
 TEST(TrainingPlan, VisitsEveryPairOncePerEpochAndIsAPureFunctionOfItsInputs) {
   const test::TempDir dir("plan");
   test::write_sequences(dir.path() / "s", 1, 8, 70, 1);

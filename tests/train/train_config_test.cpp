@@ -125,6 +125,13 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j["data"]["crop_fov_deg"] = 400.0;
   EXPECT_EQ(error_of(j).rfind("data.crop_fov_deg: must lie in (0, 360]", 0), 0u) << error_of(j);
   j = minimal();
+  j["data"]["patch_moving_share"] = 1.5;
+  EXPECT_EQ(error_of(j).rfind("data.patch_moving_share: must lie in [0, 1]", 0), 0u) << error_of(j);
+  j = minimal();
+  j["data"]["patch_moving_share"] = 0.5;
+  j["data"]["sampling"] = "random";
+  EXPECT_EQ(error_of(j).rfind("data.patch_moving_share: needs data.sampling \"patch\"", 0), 0u) << error_of(j);
+  j = minimal();
   j["data"]["ground"] = "grass";
   EXPECT_EQ(error_of(j).rfind("data.ground:", 0), 0u) << error_of(j);
   j = minimal();

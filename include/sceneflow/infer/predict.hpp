@@ -73,6 +73,9 @@ struct InferenceOptions {
   /// non-ground points get what the ground gets (the ego flow when compensated).
   double max_range_m = 0.0;
   double fov_deg = 360.0;
+  /// For a model with a motion gate: points whose gate (the sigmoid that scales their flow) is below this get
+  /// no residual at all, the rest keep the gated flow. 0: the soft gate as trained. Needs a gated model.
+  double gate_threshold = 0.0;
   std::string device = "cpu";
 };
 

@@ -107,6 +107,12 @@ struct DataConfig {
   std::int64_t val_scenes = 64;  ///< at most this many validation pairs per pass (0: all)
   std::int64_t num_points = 2048;
   PointSampling sampling = PointSampling::kWindow;
+  /// With sampling "patch" on a labeled pair: the share of patches centred on a moving point, one whose flow
+  /// (the residual when compensated) is longer than patch_moving_min_m; the rest, and every unlabeled or
+  /// flipped pair, are centred on any frame-1 point. 0: every centre uniform (a sweep's few moving points then
+  /// fill about one patch in eight of a kitti-like scene).
+  double patch_moving_share = 0.0;
+  double patch_moving_min_m = 0.05;
   WindowStart window_start = WindowStart::kRandom;
   WindowPairing window_pairing = WindowPairing::kSame;
   data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
