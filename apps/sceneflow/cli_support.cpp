@@ -79,6 +79,12 @@ void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold) {
       ->capture_default_str();
 }
 
+void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path) {
+  if (gate_threshold <= 0) return;
+  if (model == nullptr) throw CLI::ValidationError("--gate-threshold", "needs a model (--model)");
+  if (!(*model)->options().motion_gate()) throw CLI::ValidationError("--gate-threshold", path + " has no motion gate");
+}
+
 std::int64_t peak_memory_bytes() {
   std::FILE* f = std::fopen("/proc/self/status", "r");
   if (f == nullptr) return 0;

@@ -38,6 +38,10 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// shared by infer and eval.
 void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold);
 
+/// Throws CLI::ValidationError naming --gate-threshold when a threshold is set and `model` (read from `path`;
+/// null: none given) has no motion gate.
+void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path);
+
 /// The settings of the refinements: --tto-steps, --tto-lr, --tto-batch (`--refine tto`, infer/test_time.hpp) and
 /// --cluster-search (`--refine clusters`, registration/clusters.hpp). `refine.method` is left alone.
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine);

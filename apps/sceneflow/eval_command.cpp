@@ -228,9 +228,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       throw CLI::ValidationError("--num-points", fmt::format("{} is below the model's sa1.npoint ({}) for {}",
                                                              a.num_points, model->options().sa1().npoint(), path));
     }
-    if (a.gate_threshold > 0 && !model->options().motion_gate()) {
-      throw CLI::ValidationError("--gate-threshold", path + " has no motion gate");
-    }
+    check_gate_threshold(a.gate_threshold, &model, path);
     const std::vector<std::string> egos = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
     for (const std::string& ego : egos) {
       infer::InferenceOptions options = inference;

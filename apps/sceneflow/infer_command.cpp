@@ -295,11 +295,8 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   nn::configure_allocator();
   std::optional<nn::FlowNet3D> loaded;
   if (!a.model.empty()) loaded.emplace(nn::load_model(a.model));
-  if (a.gate_threshold > 0 && !(loaded && (*loaded)->options().motion_gate())) {
-    throw CLI::ValidationError("--gate-threshold",
-                               a.model.empty() ? "needs a model (--model)" : a.model + " has no motion gate");
-  }
   nn::FlowNet3D* model = loaded ? &*loaded : nullptr;
+  check_gate_threshold(a.gate_threshold, model, a.model);
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
 

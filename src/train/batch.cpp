@@ -81,6 +81,17 @@ std::int64_t matched_window_start(const core::Points& pos1, std::int64_t start1,
   return best;
 }
 
+// A random point whose flow is longer than min_m, or any point where none is.
+std::int64_t moving_point_or_any(const core::Points& flow, double min_m, std::mt19937_64& rng) {
+  const auto min2 = static_cast<float>(min_m * min_m);
+  Indices moving;
+  for (Eigen::Index i = 0; i < flow.rows(); ++i) {
+    if (flow.row(i).squaredNorm() > min2) moving.push_back(i);
+  }
+  if (moving.empty()) return uniform_index(rng, flow.rows());
+  return moving[static_cast<std::size_t>(uniform_index(rng, static_cast<std::int64_t>(moving.size())))];
+}
+
 void copy_points(const core::Points& points, float* dst) {
   std::memcpy(dst, points.data(), static_cast<std::size_t>(points.rows()) * 3 * sizeof(float));
 }
@@ -120,18 +131,10 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
       idx2 = data::farthest_point_subsample(*p2, n, uniform_index(rng, n2));
       break;
     case PointSampling::kPatch: {
-      std::int64_t seed = -1;
-      if (pair.flow && !flip && data.patch_moving_share > 0.0 &&
-          std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.patch_moving_share) {
-        const auto min2 = static_cast<float>(data.patch_moving_min_m * data.patch_moving_min_m);
-        Indices moving;
-        for (std::int64_t i = 0; i < n1; ++i) {
-          if (pair.flow->row(i).squaredNorm() > min2) moving.push_back(i);
-        }
-        if (!moving.empty())
-          seed = moving[static_cast<std::size_t>(uniform_index(rng, static_cast<std::int64_t>(moving.size())))];
-      }
-      if (seed < 0) seed = uniform_index(rng, n1);
+      const bool on_moving = pair.flow && !flip && data.patch_moving_share > 0.0 &&
+                             std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.patch_moving_share;
+      const std::int64_t seed =
+          on_moving ? moving_point_or_any(*pair.flow, data.patch_moving_min_m, rng) : uniform_index(rng, n1);
       const Eigen::Vector3f centre = p1->row(seed).transpose();
       idx1 = data::nearest_indices(*p1, centre, n);
       idx2 = data::nearest_indices(*p2, centre, n);
