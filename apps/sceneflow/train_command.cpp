@@ -91,6 +91,10 @@ void print_record(const nlohmann::json& r) {
       metrics = fmt::format("EPE3D {} m  ACC(0.05) {:.1f}%  ACC(0.1) {:.1f}%  Outliers {:.1f}%  ",
                             number(r, "epe", "{:.4f}"), 100 * r.value("acc_strict", 0.0),
                             100 * r.value("acc_relaxed", 0.0), 100 * r.value("outliers", 0.0));
+      if (r.contains("epe_soft")) {
+        metrics = fmt::format("{}(gate {}; soft gate {} m)  ", metrics, r.value("gate_threshold", 0.0),
+                              number(r, "epe_soft", "{:.4f}"));
+      }
     }
     fmt::print(stderr, "validation @ step {} ({} pairs): {}loss {}  nn {}  cycle {}{}\n", r.value("step", 0),
                r.value("pairs", 0), metrics, number(r, "loss"), number(r, "nn"), number(r, "cycle"),

@@ -65,6 +65,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   if (objective.type == ObjectiveType::kSupervised) {
     if (!truth.defined()) throw core::Error("supervised objective: the batch has no ground-truth flow");
     out.flow = g(pos1, pos2);
+    out.gate_logit = gate_logit;
     out.supervised = shared(supervised_term(objective, out.flow, truth, mask), batch.labeled_share);
     out.total = out.supervised;
     add_gate_term(out);
@@ -82,6 +83,7 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   options.evaluate_all_terms = evaluate_all_terms;
   const losses::SelfSupervisedLoss ss = losses::self_supervised_loss(g, pos1, pos2, options);
   out.flow = ss.forward_flow;
+  out.gate_logit = gate_logit;
   out.nn = shared(ss.nn, batch.slot_share);
   out.cycle = shared(ss.cycle, batch.slot_share);
   out.total = shared(ss.total, batch.slot_share);

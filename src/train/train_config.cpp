@@ -259,6 +259,7 @@ ScheduleConfig read_schedule(const json& j) {
   r.read("val_every", s.val_every);
   r.read("checkpoint_every", s.checkpoint_every);
   r.read("best_metric", best);
+  r.read("val_gate_threshold", s.val_gate_threshold);
   r.finish();
   detail::require_at_least("schedule.steps", s.steps, 1);
   detail::require_at_least("schedule.batch_size", s.batch_size, 1);
@@ -266,6 +267,10 @@ ScheduleConfig read_schedule(const json& j) {
   detail::require_at_least("schedule.val_every", s.val_every, 0);
   detail::require_at_least("schedule.checkpoint_every", s.checkpoint_every, 1);
   s.best_metric = parse_best_metric(best, "schedule.best_metric");
+  if (!(s.val_gate_threshold >= 0.0 && s.val_gate_threshold < 1.0)) {
+    throw core::ConfigError("schedule.val_gate_threshold",
+                            fmt::format("must lie in [0, 1), got {}", s.val_gate_threshold));
+  }
   return s;
 }
 
@@ -396,7 +401,8 @@ json train_config_to_json(const TrainConfig& c) {
                    {"log_every", s.log_every},
                    {"val_every", s.val_every},
                    {"checkpoint_every", s.checkpoint_every},
-                   {"best_metric", to_string(s.best_metric)}};
+                   {"best_metric", to_string(s.best_metric)},
+                   {"val_gate_threshold", s.val_gate_threshold}};
   json out = {{"seed", c.seed}, {"init", {{"zero_head", c.init.zero_head}}},
               {"data", data},   {"objective", objective},
               {"optim", optim}, {"schedule", schedule}};

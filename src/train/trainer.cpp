@@ -372,6 +372,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
   if (config.objective.w_gate > 0 && !config.model->motion_gate()) {
     throw core::ConfigError("objective.w_gate", "the model has no motion gate (set model.motion_gate)");
   }
+  if (config.schedule.val_gate_threshold > 0 && !config.model->motion_gate()) {
+    throw core::ConfigError("schedule.val_gate_threshold", "the model has no motion gate (set model.motion_gate)");
+  }
   if (config.model->sa1().npoint() > config.data.num_points) {
     throw core::ConfigError("data.num_points", fmt::format("must be >= the model's sa1.npoint ({}), got {}",
                                                            config.model->sa1().npoint(), config.data.num_points));
@@ -610,10 +613,11 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
 
     if (val_source && config.schedule.val_every > 0 && (step % config.schedule.val_every == 0 || step == total)) {
       const ValidationResult v =
-          comm != nullptr ? validate(model, *val_source, config.objective, config.schedule.batch_size,
-                                     config.data.val_scenes, config.seed, device, rank, world, sum_over_ranks)
-                          : validate(model, *val_source, config.objective, config.schedule.batch_size,
-                                     config.data.val_scenes, config.seed, device);
+          comm != nullptr
+              ? validate(model, *val_source, config.objective, config.schedule.batch_size, config.data.val_scenes,
+                         config.seed, device, config.schedule.val_gate_threshold, rank, world, sum_over_ranks)
+              : validate(model, *val_source, config.objective, config.schedule.batch_size, config.data.val_scenes,
+                         config.seed, device, config.schedule.val_gate_threshold);
       const double value = v.value(best_metric);
       const bool best = std::isfinite(value) && (state.best_step == 0 || value < state.best_value);
       if (best) {

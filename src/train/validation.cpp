@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "sceneflow/core/error.hpp"
 #include "sceneflow/train/step_losses.hpp"
 
 namespace sceneflow::train {
@@ -32,6 +33,10 @@ nlohmann::json ValidationResult::to_json() const {
     j["acc_strict"] = errors.acc_strict_rate();
     j["acc_relaxed"] = errors.acc_relaxed_rate();
     j["outliers"] = errors.outlier_rate();
+    if (soft_errors) {
+      j["gate_threshold"] = gate_threshold;
+      j["epe_soft"] = soft_errors->epe();
+    }
   }
   return j;
 }
@@ -43,14 +48,20 @@ BestMetric resolve_best_metric(BestMetric metric, const ObjectiveConfig& objecti
 
 ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, const ObjectiveConfig& objective,
                           std::int64_t batch_size, std::int64_t count, std::uint64_t seed, const c10::Device& device,
-                          std::int64_t shard, std::int64_t shards,
+                          double gate_threshold, std::int64_t shard, std::int64_t shards,
                           const std::function<void(std::vector<double>&)>& sum) {
   const std::int64_t size = source.dataset().size();
   const std::int64_t n = count <= 0 ? size : std::min(count, size);
+  const bool hard_gate = gate_threshold > 0.0;
+  if (hard_gate && !model->options().motion_gate()) {
+    throw core::ConfigError("schedule.val_gate_threshold", "the model has no motion gate");
+  }
   const bool was_training = model->is_training();
   model->eval();
   at::NoGradGuard no_grad;
   ValidationResult r;
+  r.gate_threshold = hard_gate ? gate_threshold : 0.0;
+  if (hard_gate) r.soft_errors.emplace();
   double loss_sum = 0, nn_sum = 0, cycle_sum = 0, supervised_sum = 0;
   for (std::int64_t index = shard; index * batch_size < n; index += shards) {
     const Batch batch = source.batch(validation_plan(index, batch_size, n, seed), index);
@@ -61,13 +72,20 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
     nn_sum += term_value(l.nn) * b;
     cycle_sum += term_value(l.cycle) * b;
     if (batch.flow.defined()) {
-      const at::Tensor flow = l.flow.to(at::kCPU);
+      const at::Tensor soft = l.flow.to(at::kCPU);
+      // The gate as a decision: points below the threshold get no flow (sigmoid(logit) < t iff logit < logit(t)).
+      const at::Tensor flow =
+          hard_gate ? soft * (l.gate_logit.to(at::kCPU) >= std::log(gate_threshold / (1.0 - gate_threshold)))
+                                 .unsqueeze(-1)
+                                 .to(soft.scalar_type())
+                    : soft;
       std::int64_t labeled = 0;
       for (std::int64_t s = 0; s < batch.pos1.size(0); ++s) {
         if (!batch.labeled[s].item<bool>()) continue;
         ++labeled;
         const core::Points truth = to_points(batch.flow[s]);
         r.errors.add(metrics::flow_error_sums(to_points(flow[s]), truth));
+        if (hard_gate) r.soft_errors->add(metrics::flow_error_sums(to_points(soft[s]), truth));
         r.zero_errors.add(metrics::flow_error_sums(core::Points::Zero(truth.rows(), 3), truth));
       }
       r.labeled_pairs += labeled;
@@ -81,7 +99,9 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
                              nn_sum,
                              cycle_sum,
                              supervised_sum};
-    for (metrics::FlowErrorSums* e : {&r.errors, &r.zero_errors}) {
+    std::vector<metrics::FlowErrorSums*> reduced = {&r.errors, &r.zero_errors};
+    if (r.soft_errors) reduced.push_back(&*r.soft_errors);
+    for (metrics::FlowErrorSums* e : reduced) {
       v.insert(v.end(), {static_cast<double>(e->count), e->epe_sum, static_cast<double>(e->acc_strict),
                          static_cast<double>(e->acc_relaxed), static_cast<double>(e->outliers)});
     }
@@ -94,7 +114,7 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
     cycle_sum = v[4];
     supervised_sum = v[5];
     std::size_t i = 6;
-    for (metrics::FlowErrorSums* e : {&r.errors, &r.zero_errors}) {
+    for (metrics::FlowErrorSums* e : reduced) {
       e->count = count_at(i);
       e->epe_sum = v[i + 1];
       e->acc_strict = count_at(i + 2);

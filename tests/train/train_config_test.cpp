@@ -46,7 +46,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   j["data"]["ground"] = "ransac";
   j["data"]["val"] = json::array({{{"path", "/v"}, {"labels", false}, {"kind", "pairs"}}});
   j["optim"] = {{"lr", 3e-4}, {"lr_decay", 0.5}, {"lr_decay_every", 100}, {"grad_clip", 10.0}};
-  j["schedule"] = {{"steps", 77}, {"best_metric", "loss"}};
+  j["schedule"] = {{"steps", 77}, {"best_metric", "loss"}, {"val_gate_threshold", 0.5}};
   j["model"] = nn::flownet3d_options_to_json(nn::FlowNet3DOptions().fc(64));
   j["seed"] = 9;
   const json once = train_config_to_json(train_config_from_json(j));
@@ -55,6 +55,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   EXPECT_EQ(once["data"]["window_pairing"], "matched");
   EXPECT_EQ(once["data"]["val"][0]["labels"], false);
   EXPECT_EQ(once["schedule"]["steps"], 77);
+  EXPECT_EQ(once["schedule"]["val_gate_threshold"], 0.5);
   EXPECT_EQ(once["model"]["fc"], 64);
 }
 
@@ -131,6 +132,9 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j["data"]["patch_moving_share"] = 0.5;
   j["data"]["sampling"] = "random";
   EXPECT_EQ(error_of(j).rfind("data.patch_moving_share: needs data.sampling \"patch\"", 0), 0u) << error_of(j);
+  j = minimal();
+  j["schedule"] = {{"val_gate_threshold", 1.0}};
+  EXPECT_EQ(error_of(j).rfind("schedule.val_gate_threshold: must lie in [0, 1), got 1", 0), 0u) << error_of(j);
   j = minimal();
   j["data"]["ground"] = "grass";
   EXPECT_EQ(error_of(j).rfind("data.ground:", 0), 0u) << error_of(j);

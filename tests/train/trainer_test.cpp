@@ -374,6 +374,54 @@ TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGat
             "objective.w_gate: the gate term needs labels: use a supervised or mixed objective");
 }
 
+TEST(Trainer, AValidationGateThresholdScoresTheFlowUnderTheHardGateAndKeepsTheSoftOneBeside) {
+  const test::TempDir dir("valgate");
+  test::write_pairs(dir.path() / "train", 3, 80, 131);
+  test::write_pairs(dir.path() / "val", 2, 80, 141);
+  nn::FlowNet3D pretrained(test::small_options().init_seed(79));
+  nn::save_model(pretrained, dir.str("pre.pt"));
+  // A gate added to a trained network starts open and uniform: sigmoid(3) = 0.953 at every point, and at a
+  // learning rate of 1e-12 it stays so.
+  json config = test::small_config(dir.str("train"), "supervised");
+  config["model"] = nn::flownet3d_options_to_json(test::small_options().init_seed(79).motion_gate(true));
+  config["objective"]["w_gate"] = 1.0;
+  config["optim"]["lr"] = 1e-12;
+  config["data"]["val"] = dir.str("val");
+  config["schedule"]["val_every"] = 2;
+  config["schedule"]["steps"] = 2;
+  const auto validation_at = [&](double threshold, const std::string& run) {
+    json c = config;
+    c["schedule"]["val_gate_threshold"] = threshold;
+    TrainRunOptions o = run_options(dir.str(run));
+    o.init_model = dir.str("pre.pt");
+    run_training(c, o);
+    const auto val = read_log(dir.str(run), "val");
+    EXPECT_EQ(val.size(), 1u);
+    return val.at(0);
+  };
+  // Below every gate the hard gate keeps every point's flow: the soft gate's errors exactly.
+  const json open = validation_at(0.9, "open");
+  EXPECT_EQ(open.at("gate_threshold").get<double>(), 0.9);
+  EXPECT_GT(open.at("epe").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(open.at("epe").get<double>(), open.at("epe_soft").get<double>());
+  // Above every gate it zeroes every point: zero flow's errors, and the best model is picked by them.
+  const json closed = validation_at(0.99, "closed");
+  EXPECT_DOUBLE_EQ(closed.at("epe").get<double>(), closed.at("zero_epe").get<double>());
+  EXPECT_DOUBLE_EQ(closed.at("epe_soft").get<double>(), open.at("epe_soft").get<double>());
+  EXPECT_NE(closed.at("epe").get<double>(), closed.at("epe_soft").get<double>());
+  EXPECT_EQ(closed.at("value"), closed.at("epe"));
+  // Without a threshold nothing changes in the log.
+  const json soft = validation_at(0.0, "soft");
+  EXPECT_FALSE(soft.contains("epe_soft"));
+  EXPECT_DOUBLE_EQ(soft.at("epe").get<double>(), open.at("epe_soft").get<double>());
+
+  json no_gate = test::small_config(dir.str("train"), "supervised");
+  no_gate["data"]["val"] = dir.str("val");
+  no_gate["schedule"]["val_gate_threshold"] = 0.5;
+  EXPECT_EQ(error_of(no_gate, run_options(dir.str("r2"))),
+            "schedule.val_gate_threshold: the model has no motion gate (set model.motion_gate)");
+}
+
 TEST(Trainer, ProblemsAreReportedBeforeAnyStepNamingThePathOrKey) {
   const test::TempDir dir("preflight");
   test::write_sequences(dir.path() / "seqs", 1, 3, 80, 101);

@@ -19,6 +19,7 @@ struct StepLosses {
   at::Tensor cycle;       ///< Eq. 3, anchored unless λ = 1
   at::Tensor gate;        ///< the motion gate's term over the labeled slots (objective.w_gate > 0)
   at::Tensor flow;        ///< forward flow [B,N,3]
+  at::Tensor gate_logit;  ///< the forward pass's motion-gate logits [B,N]; undefined without a gate
 };
 
 /// supervised:      total = L_gt(g(X,Y), d*)                 (batch.flow required)

@@ -206,6 +206,10 @@ struct ScheduleConfig {
   std::int64_t val_every = 250;         ///< 0: no validation
   std::int64_t checkpoint_every = 100;  ///< the last step is always checkpointed
   BestMetric best_metric = BestMetric::kAuto;
+  /// For a model with a motion gate: validation scores the flow as `--gate-threshold` does at inference, each
+  /// point whose gate is below this getting no flow, and picks the best model by that EPE (the soft gate's is
+  /// logged beside, as epe_soft). 0: the soft gate as trained.
+  double val_gate_threshold = 0.0;
 };
 
 /// How a fresh network (no --init, no resume) starts besides model.init_seed.
