@@ -51,6 +51,7 @@ struct EvalArgs {
   std::string json;
   std::string journal;
   bool per_scene = false;
+  bool by_object_motion = false;
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::int64_t limit = 0;
@@ -107,6 +108,30 @@ void print_three_way(const std::vector<Method>& methods, const std::vector<eval:
                epe_or_dash(f.background_static), three_way_or_dash(r.three_way.close),
                epe_or_dash(r.three_way.close.foreground_dynamic), f.foreground_dynamic.count, f.foreground_static.count,
                f.background_static.count, f.background_dynamic.count, seconds_per_pair[i]);
+  }
+}
+
+// The moving points' EPE3D by how far their object moved beyond the ego motion (eval::kObjectMotionBinEdges).
+void print_by_object_motion(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results) {
+  bool any = false;
+  for (const auto& r : results) any = any || r.motion_bin_scenes > 0;
+  if (!any) return;
+  const auto& edges = eval::kObjectMotionBinEdges;
+  fmt::print(
+      "moving points by their object's own motion (m; the ground truth less the ego motion fitted to it): "
+      "EPE3D m (points)\n");
+  fmt::print("{:<40}", "");
+  for (std::size_t k = 0; k < edges.size(); ++k) {
+    fmt::print(" {:>18}",
+               k + 1 < edges.size() ? fmt::format("{}-{}", edges[k], edges[k + 1]) : fmt::format(">= {}", edges[k]));
+  }
+  fmt::print("  {:>6}\n", "scenes");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.motion_bin_scenes == 0) continue;
+    fmt::print("{:<40}", methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name);
+    for (const auto& b : r.moving_by_motion) fmt::print(" {:>18}", fmt::format("{} ({})", epe_or_dash(b), b.count));
+    fmt::print("  {:>6}\n", r.motion_bin_scenes);
   }
 }
 
@@ -389,6 +414,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     }
   }
   print_three_way(methods, results, seconds_per_pair, options.three_way);
+  if (a.by_object_motion) print_by_object_motion(methods, results);
   if (a.per_scene) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
       for (const auto& s : results[i].scenes) {
@@ -474,6 +500,9 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "Write each pair's scores to this file as soon as they are made; the same command run again "
                   "continues an interrupted run, scoring only the pairs the file lacks");
   cmd->add_flag("--per-scene", a->per_scene, "Also print one line per scene");
+  cmd->add_flag("--by-object-motion", a->by_object_motion,
+                "Also print the moving points' EPE3D by how far their object moved beyond the ego motion (the "
+                "--json file always has it)");
   cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "Seed of random sampling (--sampling random)")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");

@@ -169,6 +169,16 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
                       {"all", all.to_json()},
                       {"moving", moving.to_json()},
                       {"static", statics.to_json()}};
+  if (!moving_by_motion.empty()) {
+    nlohmann::json bins = nlohmann::json::array();
+    for (std::size_t k = 0; k < moving_by_motion.size(); ++k) {
+      nlohmann::json b = sums_to_json(moving_by_motion[k]);
+      b["from_m"] = kObjectMotionBinEdges[k];
+      if (k + 1 < kObjectMotionBinEdges.size()) b["to_m"] = kObjectMotionBinEdges[k + 1];
+      bins.push_back(b);
+    }
+    j["moving_by_object_motion"] = {{"scenes", motion_bin_scenes}, {"bins", bins}};
+  }
   if (three_way_scenes > 0) {
     j["three_way"] = three_way.to_json();
     j["three_way"]["scenes"] = three_way_scenes;
@@ -213,6 +223,20 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
     }
     scene.moving = metrics::flow_error_sums(p.flow, *pair.flow, &moving);
     scene.statics = metrics::flow_error_sums(p.flow, *pair.flow, &statics);
+    if (const auto ego = fitted_ego_motion(pair, options.moving_threshold, &p.ground)) {
+      const core::Points own = *pair.flow - registration::ego_flow(pair.pos1, *ego);
+      const std::size_t bins = kObjectMotionBinEdges.size();
+      std::vector<std::vector<std::uint8_t>> in_bin(bins, std::vector<std::uint8_t>(n, 0));
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!moving[i]) continue;
+        const double length = own.row(static_cast<Eigen::Index>(i)).norm();
+        std::size_t k = 0;
+        while (k + 1 < bins && length >= kObjectMotionBinEdges[k + 1]) ++k;
+        in_bin[k][i] = 1;
+      }
+      for (const auto& mask : in_bin)
+        scene.moving_by_motion.push_back(metrics::flow_error_sums(p.flow, *pair.flow, &mask));
+    }
   }
   scene.three_way = three_way_sums(pair, p.flow, scored, options.three_way);
   return scene;
@@ -226,6 +250,11 @@ EvalResult summarise(std::vector<SceneResult> scenes) {
       ++r.split_scenes;
       add_scene(r.moving, s.moving);
       add_scene(r.statics, s.statics);
+    }
+    if (!s.moving_by_motion.empty()) {
+      ++r.motion_bin_scenes;
+      r.moving_by_motion.resize(s.moving_by_motion.size());
+      for (std::size_t k = 0; k < s.moving_by_motion.size(); ++k) r.moving_by_motion[k].add(s.moving_by_motion[k]);
     }
     if (s.three_way) {
       ++r.three_way_scenes;

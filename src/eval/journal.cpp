@@ -80,6 +80,11 @@ nlohmann::json scene_to_json(const SceneResult& scene) {
                       {"moving", sums_json(scene.moving)},
                       {"static", sums_json(scene.statics)}};
   if (scene.three_way) j["three_way"] = {three_way_json(scene.three_way->full), three_way_json(scene.three_way->close)};
+  if (!scene.moving_by_motion.empty()) {
+    nlohmann::json bins = nlohmann::json::array();
+    for (const auto& b : scene.moving_by_motion) bins.push_back(sums_json(b));
+    j["moving_by_motion"] = bins;
+  }
   return j;
 }
 
@@ -95,6 +100,13 @@ SceneResult scene_from_json(const nlohmann::json& j) {
       const nlohmann::json& t = j["three_way"];
       if (!t.is_array() || t.size() != 2) throw core::Error("a three-way result does not have its two ranges");
       s.three_way = ThreeWayResult{three_way_from(t[0]), three_way_from(t[1])};
+    }
+    if (j.contains("moving_by_motion")) {
+      const nlohmann::json& bins = j["moving_by_motion"];
+      if (!bins.is_array() || bins.size() != kObjectMotionBinEdges.size()) {
+        throw core::Error("the moving points' motion bins are not the ones this version scores");
+      }
+      for (const nlohmann::json& b : bins) s.moving_by_motion.push_back(sums_from(b));
     }
     return s;
   } catch (const nlohmann::json::exception& e) {

@@ -258,11 +258,11 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
   const CliRun r = run("eval " + dir + "/data/test -m " + dir +
                        "/model.pt --num-points 128 --protocol patches "
                        "--ego-motion none --ego-motion poses --ego-motion icp --baseline mean-flow "
-                       "--baseline oracle-translation --baseline oracle-rigid --json " +
+                       "--baseline oracle-translation --baseline oracle-rigid --by-object-motion --json " +
                        dir + "/eval.json");
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* name : {"[ego poses]", "[ego icp]", "mean flow of data/train", "oracle translation (labels)",
-                           "oracle rigid (labels)"}) {
+                           "oracle rigid (labels)", "moving points by their object's own motion"}) {
     EXPECT_NE(r.output.find(name), std::string::npos) << name << "\n" << r.output;
   }
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <filesystem>
 
 #include "sceneflow/core/error.hpp"
@@ -53,6 +54,48 @@ TEST(EvaluatePair, ScoresPredictedNonGroundPointsAndSplitsMovingFromStatic) {
   EXPECT_NEAR(s.moving.epe(), 0.2, 1e-6);
   EXPECT_EQ(s.statics.count, 1);
   EXPECT_NEAR(s.statics.epe(), 0.0, 1e-7);
+}
+
+TEST(EvaluatePair, MovingPointsAreBinnedByTheirObjectsMotionBeyondTheEgoMotion) {
+  // A rigid scene: the sensor turns 5 degrees about z and moves 0.8 m, every static point follows it. Five
+  // moving points add their own motion along y, one in each bin of kObjectMotionBinEdges.
+  core::FramePair pair;
+  const int statics = 40;
+  const std::vector<float> own = {0.1f, 0.3f, 0.7f, 1.2f, 2.0f};
+  const int n = statics + static_cast<int>(own.size());
+  pair.pos1 = core::Points::Zero(n, 3);
+  for (int i = 0; i < n; ++i)
+    pair.pos1.row(i) << 3.f * std::cos(0.4f * i) + 0.1f * i, 2.f * std::sin(0.7f * i), 0.05f * i;
+  const Eigen::Matrix3f turn = Eigen::AngleAxisf(0.0873f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3f t(0.8f, -0.1f, 0.f);
+  pair.flow = core::Points(n, 3);
+  pair.labels["moving"].assign(n, 0);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = pair.pos1.row(i).transpose();
+    pair.flow->row(i) = (turn * p + t - p).transpose();
+    if (i >= statics) {
+      pair.flow->row(i) += Eigen::RowVector3f(0.f, own[i - statics], 0.f);
+      pair.labels["moving"][i] = 1;
+    }
+  }
+  pair.pos2 = pair.pos1 + *pair.flow;
+  // The prediction misses each moving point by a known amount: 0.01·(k + 1) for bin k; static points exact.
+  core::Points flow = *pair.flow;
+  for (int k = 0; k < static_cast<int>(own.size()); ++k) flow(statics + k, 2) += 0.01f * (k + 1);
+  const std::vector<std::uint8_t> all(n, 1), none(n, 0);
+  const SceneResult s = evaluate_pair(pair, prediction(flow, all, none), {}, "turn");
+  ASSERT_EQ(s.moving_by_motion.size(), kObjectMotionBinEdges.size());
+  for (std::size_t k = 0; k < own.size(); ++k) {
+    EXPECT_EQ(s.moving_by_motion[k].count, 1) << k;
+    EXPECT_NEAR(s.moving_by_motion[k].epe(), 0.01 * (k + 1), 1e-5) << k;
+  }
+  // Summed over scenes per point.
+  const EvalResult r = summarise({s, s});
+  EXPECT_EQ(r.motion_bin_scenes, 2);
+  ASSERT_EQ(r.moving_by_motion.size(), own.size());
+  EXPECT_EQ(r.moving_by_motion[3].count, 2);
+  EXPECT_NEAR(r.moving_by_motion[3].epe(), 0.04, 1e-5);
+  EXPECT_EQ(r.to_json(false).at("moving_by_object_motion").at("bins").size(), own.size());
 }
 
 TEST(Summarise, PerPointTotalsDifferFromPerSceneMeans) {

@@ -36,6 +36,8 @@ SceneResult scene(const std::string& name, double epe_sum, bool with_three_way) 
     t.full.background_static = sums(700, 1.0 / 3.0, 500);
     t.close.foreground_static = sums(30, 2.0 / 9.0, 5);
     s.three_way = t;
+    s.moving_by_motion = {sums(10, 1.0 / 7.0, 2), metrics::FlowErrorSums{}, sums(50, epe_sum / 11.0, 5),
+                          sums(30, 0.3, 3), sums(10, 2.0 / 3.0, 0)};
   }
   return s;
 }
@@ -52,8 +54,12 @@ bool same(const ThreeWaySums& a, const ThreeWaySums& b) {
 
 bool same(const SceneResult& a, const SceneResult& b) {
   if (a.name != b.name || a.motion != b.motion || !same(a.all, b.all) || !same(a.moving, b.moving) ||
-      !same(a.statics, b.statics) || a.three_way.has_value() != b.three_way.has_value()) {
+      !same(a.statics, b.statics) || a.three_way.has_value() != b.three_way.has_value() ||
+      a.moving_by_motion.size() != b.moving_by_motion.size()) {
     return false;
+  }
+  for (std::size_t k = 0; k < a.moving_by_motion.size(); ++k) {
+    if (!same(a.moving_by_motion[k], b.moving_by_motion[k])) return false;
   }
   return !a.three_way || (same(a.three_way->full, b.three_way->full) && same(a.three_way->close, b.three_way->close));
 }
@@ -91,6 +97,9 @@ TEST(EvalJournal, RefusesImpossibleSums) {
   EXPECT_THROW(scene_from_json(j), core::Error);
   j = scene_to_json(scene("x", 1.0, false));
   j["motion"] = "telepathy";
+  EXPECT_THROW(scene_from_json(j), core::Error);
+  j = scene_to_json(scene("x", 1.0, true));
+  j["moving_by_motion"].erase(0);  // bins other than this version's
   EXPECT_THROW(scene_from_json(j), core::Error);
 }
 

@@ -4,6 +4,7 @@
 /// ones, and the three-way EPE of the Argoverse 2 challenge (three_way.hpp); with a model under an inference
 /// protocol, a per-pair optimisation (NSFP) or a trivial baseline (zero flow, ICP rigid motion).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -67,9 +68,18 @@ struct SubsetSummary {
   nlohmann::json to_json() const;
 };
 
+/// The moving points split by the length of their own motion, |d* − (T·p − p)| with T the rigid motion the
+/// ground truth's static points follow (fitted_ego_motion): bin k holds lengths in [edges[k], edges[k+1]) m, the
+/// last one everything longer. Where a method's error on moving objects comes from: slow movers that look
+/// static, or fast ones beyond a matcher's reach.
+inline constexpr std::array<double, 5> kObjectMotionBinEdges = {0.0, 0.25, 0.5, 1.0, 1.5};
+
 struct SceneResult {
   std::string name;
   metrics::FlowErrorSums all, moving, statics;
+  /// The moving points in kObjectMotionBinEdges' bins; empty when the scene has no moving/static split or no
+  /// ego motion could be fitted to its ground truth.
+  std::vector<metrics::FlowErrorSums> moving_by_motion;
   MotionSource motion = MotionSource::kNone;
   std::optional<ThreeWayResult> three_way;  ///< when the pair has foreground labels (three_way.hpp)
 };
@@ -83,6 +93,9 @@ struct EvalOptions {
 struct EvalResult {
   std::vector<SceneResult> scenes;
   SubsetSummary all, moving, statics;
+  /// Per point over the scenes that have them (SceneResult::moving_by_motion); empty when none has.
+  std::vector<metrics::FlowErrorSums> moving_by_motion;
+  std::int64_t motion_bin_scenes = 0;  ///< scenes with moving_by_motion
   std::int64_t split_scenes = 0;  ///< scenes with a moving/static split
   ThreeWayResult three_way;       ///< point-weighted over the scenes that have one
   std::int64_t three_way_scenes = 0;
