@@ -223,7 +223,12 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
     }
     scene.moving = metrics::flow_error_sums(p.flow, *pair.flow, &moving);
     scene.statics = metrics::flow_error_sums(p.flow, *pair.flow, &statics);
-    if (const auto ego = fitted_ego_motion(pair, options.moving_threshold, &p.ground)) {
+    // The sensor's own motion: the pair's poses where it has them (exact), else the rigid motion fitted to the
+    // ground truth, which a large moving object can pull away from the exact one.
+    const std::optional<registration::RigidMotion> ego =
+        pair.ego_motion ? std::optional(registration::RigidMotion::from_matrix(*pair.ego_motion))
+                        : fitted_ego_motion(pair, options.moving_threshold, &p.ground);
+    if (ego) {
       const core::Points own = *pair.flow - registration::ego_flow(pair.pos1, *ego);
       const std::size_t bins = kObjectMotionBinEdges.size();
       std::vector<std::vector<std::uint8_t>> in_bin(bins, std::vector<std::uint8_t>(n, 0));

@@ -96,6 +96,17 @@ TEST(EvaluatePair, MovingPointsAreBinnedByTheirObjectsMotionBeyondTheEgoMotion) 
   EXPECT_EQ(r.moving_by_motion[3].count, 2);
   EXPECT_NEAR(r.moving_by_motion[3].epe(), 0.04, 1e-5);
   EXPECT_EQ(r.to_json(false).at("moving_by_object_motion").at("bins").size(), own.size());
+
+  // The pair's poses, where it has them, are the ego motion: a sensor said to stand still leaves every moving
+  // point its whole flow (0.8 m of sensor motion and more), none of them under 0.5 m.
+  core::FramePair posed = pair;
+  posed.ego_motion = Eigen::Matrix4d::Identity();
+  const SceneResult still = evaluate_pair(posed, prediction(flow, all, none), {}, "still");
+  ASSERT_EQ(still.moving_by_motion.size(), kObjectMotionBinEdges.size());
+  EXPECT_EQ(still.moving_by_motion[0].count + still.moving_by_motion[1].count, 0);
+  std::int64_t binned = 0;
+  for (const auto& b : still.moving_by_motion) binned += b.count;
+  EXPECT_EQ(binned, static_cast<std::int64_t>(own.size()));
 }
 
 TEST(Summarise, PerPointTotalsDifferFromPerSceneMeans) {

@@ -68,10 +68,10 @@ struct SubsetSummary {
   nlohmann::json to_json() const;
 };
 
-/// The moving points split by the length of their own motion, |d* − (T·p − p)| with T the rigid motion the
-/// ground truth's static points follow (fitted_ego_motion): bin k holds lengths in [edges[k], edges[k+1]) m, the
-/// last one everything longer. Where a method's error on moving objects comes from: slow movers that look
-/// static, or fast ones beyond a matcher's reach.
+/// The moving points split by the length of their own motion, |d* − (T·p − p)| with T the sensor's motion: the
+/// pair's poses where it has them, else the rigid motion the ground truth's static points follow
+/// (fitted_ego_motion). Bin k holds lengths in [edges[k], edges[k+1]) m, the last one everything longer. Where a
+/// method's error on moving objects comes from: slow movers that look static, or fast ones beyond a matcher's reach.
 inline constexpr std::array<double, 5> kObjectMotionBinEdges = {0.0, 0.25, 0.5, 1.0, 1.5};
 
 struct SceneResult {
