@@ -118,8 +118,8 @@ void print_by_object_motion(const std::vector<Method>& methods, const std::vecto
   if (!any) return;
   const auto& edges = eval::kObjectMotionBinEdges;
   fmt::print(
-      "moving points by their object's own motion (m; the ground truth less the ego motion fitted to it): "
-      "EPE3D m (points)\n");
+      "moving points by their object's own motion (m: the ground truth less the sensor's motion, from the poses "
+      "or else fitted to it): EPE3D m (points)\n");
   fmt::print("{:<40}", "");
   for (std::size_t k = 0; k < edges.size(); ++k) {
     fmt::print(" {:>18}",
