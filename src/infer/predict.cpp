@@ -10,6 +10,7 @@
 #include <random>
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/nn/motion_gate.hpp"
 #include "sceneflow/ops/point_ops.hpp"
 
 namespace sceneflow::infer {
@@ -93,8 +94,7 @@ at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Ten
   const c10::Device device(options.device);
   if (options.gate_threshold <= 0.0) return model->forward(pos1.to(device), pos2.to(device)).to(at::kCPU).contiguous();
   const nn::FlowNet3DOutput out = model->forward_parts(pos1.to(device), pos2.to(device));
-  const at::Tensor open = at::sigmoid(out.gate_logit) >= options.gate_threshold;
-  return (out.flow * open.unsqueeze(2)).to(at::kCPU).contiguous();
+  return nn::hard_gated(out.flow, out.gate_logit, options.gate_threshold).to(at::kCPU).contiguous();
 }
 
 // Indices of the points within options.max_range_m (horizontal; 0: any) and options.fov_deg of +x.

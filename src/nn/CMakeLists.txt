@@ -10,6 +10,7 @@ add_library(sceneflow_nn
   gather_add.cpp
   grouped_first_layer.cpp
   model_file.cpp
+  motion_gate.cpp
   neighbour_max_pool.cpp
   point_linear.cpp
   set_conv.cpp

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/nn/motion_gate.hpp"
 #include "sceneflow/train/step_losses.hpp"
 
 namespace sceneflow::train {
@@ -73,12 +74,7 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
     cycle_sum += term_value(l.cycle) * b;
     if (batch.flow.defined()) {
       const at::Tensor soft = l.flow.to(at::kCPU);
-      // The gate as a decision: points below the threshold get no flow (sigmoid(logit) < t iff logit < logit(t)).
-      const at::Tensor flow =
-          hard_gate ? soft * (l.gate_logit.to(at::kCPU) >= std::log(gate_threshold / (1.0 - gate_threshold)))
-                                 .unsqueeze(-1)
-                                 .to(soft.scalar_type())
-                    : soft;
+      const at::Tensor flow = hard_gate ? nn::hard_gated(soft, l.gate_logit, gate_threshold) : soft;
       std::int64_t labeled = 0;
       for (std::int64_t s = 0; s < batch.pos1.size(0); ++s) {
         if (!batch.labeled[s].item<bool>()) continue;

@@ -310,15 +310,25 @@ TEST(Trainer, AnInitModelRunsWithTheConfigsSamplingAndKeepsEveryWeight) {
   EXPECT_EQ(error_of(wider, wider_run).rfind(refused + " (model.sa2.mlp: ", 0), 0u) << error_of(wider, wider_run);
 }
 
+// A supervised run on `pairs` whose config adds a motion gate (gate term weight `w_gate`) to an ungated network
+// saved as dir/pre.pt, at a learning rate of 1e-12: the weights barely move. Returns the config; `pretrained`
+// gets the saved network.
+json gate_added_config(const test::TempDir& dir, const std::string& pairs, std::uint64_t seed, double w_gate,
+                       nn::FlowNet3D& pretrained) {
+  pretrained = nn::FlowNet3D(test::small_options().init_seed(seed));
+  nn::save_model(pretrained, dir.str("pre.pt"));
+  json config = test::small_config(pairs, "supervised");
+  config["model"] = nn::flownet3d_options_to_json(test::small_options().init_seed(seed).motion_gate(true));
+  config["objective"]["w_gate"] = w_gate;
+  config["optim"]["lr"] = 1e-12;
+  return config;
+}
+
 TEST(Trainer, AMotionGateAddedToAPreTrainedModelKeepsItsWeightsAndTrainsOnTheGateTerm) {
   const test::TempDir dir("gate");
   test::write_pairs(dir.path() / "pairs", 4, 80, 121);
-  nn::FlowNet3D pretrained(test::small_options().init_seed(78));
-  nn::save_model(pretrained, dir.str("pre.pt"));
-  json config = test::small_config(dir.str("pairs"), "supervised");
-  config["model"] = nn::flownet3d_options_to_json(test::small_options().init_seed(78).motion_gate(true));
-  config["objective"]["w_gate"] = 0.5;
-  config["optim"]["lr"] = 1e-12;  // the weights barely move: they must be the pre-trained ones
+  nn::FlowNet3D pretrained{nullptr};
+  json config = gate_added_config(dir, dir.str("pairs"), 78, 0.5, pretrained);  // must keep pre-trained weights
   config["schedule"]["steps"] = 2;
   TrainRunOptions options = run_options(dir.str("run"));
   options.init_model = dir.str("pre.pt");
@@ -378,14 +388,10 @@ TEST(Trainer, AValidationGateThresholdScoresTheFlowUnderTheHardGateAndKeepsTheSo
   const test::TempDir dir("valgate");
   test::write_pairs(dir.path() / "train", 3, 80, 131);
   test::write_pairs(dir.path() / "val", 2, 80, 141);
-  nn::FlowNet3D pretrained(test::small_options().init_seed(79));
-  nn::save_model(pretrained, dir.str("pre.pt"));
   // A gate added to a trained network starts open and uniform: sigmoid(3) = 0.953 at every point, and at a
   // learning rate of 1e-12 it stays so.
-  json config = test::small_config(dir.str("train"), "supervised");
-  config["model"] = nn::flownet3d_options_to_json(test::small_options().init_seed(79).motion_gate(true));
-  config["objective"]["w_gate"] = 1.0;
-  config["optim"]["lr"] = 1e-12;
+  nn::FlowNet3D pretrained{nullptr};
+  json config = gate_added_config(dir, dir.str("train"), 79, 1.0, pretrained);
   config["data"]["val"] = dir.str("val");
   config["schedule"]["val_every"] = 2;
   config["schedule"]["steps"] = 2;
