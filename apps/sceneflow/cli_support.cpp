@@ -79,6 +79,14 @@ void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold) {
       ->capture_default_str();
 }
 
+void add_passes_option(CLI::App* cmd, int& passes) {
+  cmd->add_option("--passes", passes,
+                  "Network passes: each after the first moves frame 1 by the flow so far and adds what the network "
+                  "predicts from there")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+}
+
 void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path) {
   if (gate_threshold <= 0) return;
   if (model == nullptr) throw CLI::ValidationError("--gate-threshold", "needs a model (--model)");

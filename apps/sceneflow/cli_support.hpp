@@ -38,6 +38,9 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// shared by infer and eval.
 void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold);
 
+/// --passes: how many network passes inference makes (InferenceOptions::passes).
+void add_passes_option(CLI::App* cmd, int& passes);
+
 /// Throws CLI::ValidationError naming --gate-threshold when a threshold is set and `model` (read from `path`;
 /// null: none given) has no motion gate.
 void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path);

@@ -40,6 +40,7 @@ struct EvalArgs {
   double max_range = 0.0;
   double fov = 360.0;
   double gate_threshold = 0.0;
+  int passes = 1;
   std::string mean_flow_from;
   std::string protocol = "chunks";
   std::int64_t num_points = 2048;
@@ -202,6 +203,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"max_range", a.max_range},
             {"fov", a.fov},
             {"gate_threshold", a.gate_threshold},
+            {"passes", a.passes},
             {"icp_metric", a.icp_metric},
             {"icp_voxel", a.icp_voxel},
             {"drop_non_finite", a.drop_non_finite},
@@ -230,6 +232,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.max_range_m = a.max_range;
   inference.fov_deg = a.fov;
   inference.gate_threshold = a.gate_threshold;
+  inference.passes = a.passes;
   inference.device = checked_device(global);
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   inference.ego.icp.voxel_size = a.icp_voxel;
@@ -495,6 +498,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
+  add_passes_option(cmd, a->passes);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
   cmd->add_option("--journal", a->journal,
                   "Write each pair's scores to this file as soon as they are made; the same command run again "

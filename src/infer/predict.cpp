@@ -228,6 +228,21 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
   }
 }
 
+// predict_centred, options.passes times: each pass from the frame-1 points moved by the flow so far.
+void predict_passes(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
+                    const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
+  predict_centred(model, pos1, pos2, options, flow, predicted);
+  for (int pass = 1; pass < options.passes; ++pass) {
+    core::Points step;
+    std::vector<std::uint8_t> step_predicted;
+    predict_centred(model, pos1 + flow, pos2, options, step, step_predicted);
+    for (Eigen::Index i = 0; i < flow.rows(); ++i) {
+      if (predicted[static_cast<std::size_t>(i)] && step_predicted[static_cast<std::size_t>(i)])
+        flow.row(i) += step.row(i);
+    }
+  }
+}
+
 }  // namespace
 
 NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options) {
@@ -269,6 +284,7 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   if (options.gate_threshold > 0.0 && !model->options().motion_gate()) {
     throw core::ConfigError("gate_threshold", "the model has no motion gate");
   }
+  if (options.passes < 1) throw core::ConfigError("passes", "must be at least 1");
   model->eval();
   at::NoGradGuard no_grad;
   model->to(c10::Device(options.device));
@@ -279,7 +295,7 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
 
   core::Points flow;
   std::vector<std::uint8_t> predicted;
-  predict_centred(model, input.pos1, input.pos2, options, flow, predicted);
+  predict_passes(model, input.pos1, input.pos2, options, flow, predicted);
   if (compensated) flow = registration::compose_flow(input.uncentred1, ego, flow);
 
   FlowPrediction result;

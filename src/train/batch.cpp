@@ -145,13 +145,19 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
   out.flipped = flip;
   out.pos1 = core::select_rows(*p1, idx1);
   out.pos2 = core::select_rows(*p2, idx2);
+  if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
+  if (out.flow && data.label_warp_share > 0.0 &&
+      std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.label_warp_share) {
+    const auto a = static_cast<float>(std::uniform_real_distribution<double>(0.0, 1.0)(rng));
+    out.pos1 += a * *out.flow;
+    *out.flow *= 1.0F - a;
+  }
   // Centred on the mean of the whole frame-1 cloud, as predict_flow does before its windows; a patch on its
   // own frame-1 mean, as the patch protocol does.
   const Eigen::Vector3f offset =
       data.sampling == PointSampling::kPatch ? -data::centroid(out.pos1) : -data::centroid(*p1);
   data::translate(out.pos1, offset);
   data::translate(out.pos2, offset);
-  if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
   return out;
 }
 

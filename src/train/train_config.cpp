@@ -149,6 +149,7 @@ DataConfig read_data(const json& j) {
   r.read("crop_fov_deg", d.crop_fov_deg);
   r.read("patch_moving_share", d.patch_moving_share);
   r.read("patch_moving_min_m", d.patch_moving_min_m);
+  r.read("label_warp_share", d.label_warp_share);
   std::string ego = registration::to_string(d.ego_motion);
   r.read("ego_motion", ego);
   r.read("drop_non_finite", d.drop_non_finite);
@@ -180,6 +181,7 @@ DataConfig read_data(const json& j) {
     throw core::ConfigError("data.patch_moving_share", "needs data.sampling \"patch\"");
   }
   detail::require_positive("data.patch_moving_min_m", d.patch_moving_min_m);
+  detail::require_unit_interval("data.label_warp_share", d.label_warp_share);
   detail::require_at_least("data.cache_size", d.cache_size, 0);
   detail::require_at_least("data.workers", d.workers, 1);
   if (d.workers > 64) throw core::ConfigError("data.workers", fmt::format("must be <= 64, got {}", d.workers));
@@ -367,6 +369,7 @@ json train_config_to_json(const TrainConfig& c) {
                {"crop_fov_deg", c.data.crop_fov_deg},
                {"patch_moving_share", c.data.patch_moving_share},
                {"patch_moving_min_m", c.data.patch_moving_min_m},
+               {"label_warp_share", c.data.label_warp_share},
                {"ego_motion", registration::to_string(c.data.ego_motion)},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},

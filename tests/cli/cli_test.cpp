@@ -285,7 +285,14 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
     EXPECT_EQ(ungated.code, 2) << ungated.output;
     EXPECT_NE(ungated.output.find("--gate-threshold: " + dir + "/model.pt has no motion gate"), std::string::npos)
         << ungated.output;
+    const CliRun no_pass = run(command + " -m " + dir + "/model.pt --num-points 128 --passes 0");
+    EXPECT_EQ(no_pass.code, 2) << no_pass.output;
+    EXPECT_NE(no_pass.output.find("--passes"), std::string::npos) << no_pass.output;
   }
+  // Two passes of a model run and score.
+  const CliRun two = run("eval " + dir + "/data/test -m " + dir + "/model.pt --num-points 128 --passes 2");
+  EXPECT_EQ(two.code, 0) << two.output;
+  EXPECT_NE(two.output.find("EPE3D"), std::string::npos) << two.output;
 }
 
 TEST(Cli, EvalContinuesFromItsJournalWithTheScoresOfAnUninterruptedRun) {

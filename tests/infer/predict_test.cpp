@@ -79,6 +79,35 @@ TEST(PredictFlow, ChunksMatchDirectRunsAndDropTheTail) {
   expect_rows_match(p.flow, 128, reference_window(model, pair, 128, 128, 128));
 }
 
+TEST(PredictFlow, ASecondPassAddsTheFlowPredictedFromFrameOneMovedByTheFirst) {
+  nn::FlowNet3D model = small_model();
+  const core::FramePair pair = moved_pair(256, 256, 4);
+  InferenceOptions options;
+  options.protocol = Protocol::kChunks;
+  options.num_points = 128;
+  options.passes = 2;
+  const FlowPrediction p = predict_flow(model, pair, options);
+
+  // Reference: each window centred on the mean of the whole frame 1, run directly, then run again from frame 1
+  // moved by that flow.
+  at::NoGradGuard no_grad;
+  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
+  for (std::int64_t start : {0, 128}) {
+    core::Points a = pair.pos1.middleRows(start, 128), b = pair.pos2.middleRows(start, 128);
+    a.rowwise() -= mean.transpose();
+    b.rowwise() -= mean.transpose();
+    const at::Tensor ta = at::from_blob(a.data(), {1, 128, 3}, at::kFloat).clone();
+    const at::Tensor tb = at::from_blob(b.data(), {1, 128, 3}, at::kFloat).clone();
+    const at::Tensor first = model->forward(ta, tb);
+    const at::Tensor second = model->forward(ta + first, tb);
+    ASSERT_GT((second - first).abs().max().item<float>(), 1e-3f);  // the second pass sees a different input
+    expect_rows_match(p.flow, start, (first + second)[0]);
+  }
+
+  options.passes = 0;
+  EXPECT_THROW(predict_flow(model, pair, options), core::ConfigError);
+}
+
 TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRest) {
   nn::FlowNet3D model(test::small_options().motion_gate(true));
   test::randomize_batch_norm(model, 5);

@@ -138,6 +138,45 @@ TEST(PrepareExample, PatchesCentreOnMovingPointsAtTheConfiguredShare) {
   EXPECT_LT(half, 135);
 }
 
+TEST(PrepareExample, LabelWarpMovesFrameOnePartOfTheWayAndLeavesTheRestAsTarget) {
+  // Point i moves (0, 0, i / 10): a warp by the fraction a puts it at z = a·i/10 and leaves (1 − a)·i/10.
+  core::FramePair pair = numbered_pair(40, 40);
+  pair.flow = core::Points::Zero(40, 3);
+  for (int i = 0; i < 40; ++i) (*pair.flow)(i, 2) = static_cast<float>(i) / 10.f;
+  DataConfig d = window_config(40);
+  int warped = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    d.label_warp_share = 0.0;
+    std::mt19937_64 plain_rng(seed);
+    const Example plain = prepare_example(pair, d, false, plain_rng);
+    d.label_warp_share = 0.5;
+    std::mt19937_64 rng(seed);
+    const Example e = prepare_example(pair, d, false, rng);
+    ASSERT_TRUE(e.flow);
+    // Same points, same frame 2, same destination pos1 + flow.
+    EXPECT_TRUE(e.pos2.isApprox(plain.pos2));
+    for (int i = 0; i < 40; ++i) {
+      EXPECT_FLOAT_EQ(e.pos1(i, 0), plain.pos1(i, 0));
+      EXPECT_NEAR(e.pos1(i, 2) + (*e.flow)(i, 2), plain.pos1(i, 2) + (*plain.flow)(i, 2), 1e-5);
+    }
+    // One fraction for the whole example, in [0, 1).
+    const float a = e.pos1(39, 2) / (*plain.flow)(39, 2);
+    EXPECT_GE(a, 0.f);
+    EXPECT_LT(a, 1.f);
+    for (int i = 1; i < 40; ++i) EXPECT_NEAR((*e.flow)(i, 2), (1.f - a) * (*plain.flow)(i, 2), 1e-5);
+    warped += a > 0.f ? 1 : 0;
+  }
+  EXPECT_GT(warped, 70);  // about half of 200
+  EXPECT_LT(warped, 130);
+
+  // An unlabeled pair has nothing to warp by.
+  core::FramePair unlabeled = numbered_pair(40, 40);
+  d.label_warp_share = 1.0;
+  std::mt19937_64 rng(3);
+  const Example e = prepare_example(unlabeled, d, false, rng);
+  EXPECT_TRUE(e.pos1.col(2).isZero());
+}
+
 TEST(TrainingPlan, VisitsEveryPairOncePerEpochAndIsAPureFunctionOfItsInputs) {
   const test::TempDir dir("plan");
   test::write_sequences(dir.path() / "s", 1, 8, 70, 1);

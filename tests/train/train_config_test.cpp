@@ -133,6 +133,9 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j["data"]["sampling"] = "random";
   EXPECT_EQ(error_of(j).rfind("data.patch_moving_share: needs data.sampling \"patch\"", 0), 0u) << error_of(j);
   j = minimal();
+  j["data"]["label_warp_share"] = -0.1;
+  EXPECT_EQ(error_of(j).rfind("data.label_warp_share: must lie in [0,1]", 0), 0u) << error_of(j);
+  j = minimal();
   j["schedule"] = {{"val_gate_threshold", 1.0}};
   EXPECT_EQ(error_of(j).rfind("schedule.val_gate_threshold: must lie in [0, 1), got 1", 0), 0u) << error_of(j);
   j = minimal();

@@ -76,6 +76,10 @@ struct InferenceOptions {
   /// For a model with a motion gate: points whose gate (the sigmoid that scales their flow) is below this get
   /// no residual at all, the rest keep the gated flow. 0: the soft gate as trained. Needs a gated model.
   double gate_threshold = 0.0;
+  /// Network passes: each pass after the first moves the frame-1 points by the flow so far and adds the flow
+  /// the network predicts from there to frame 2 (each pass under the same protocol), so a point that moved
+  /// farther than the flow embedding reaches can be matched once the first pass has brought it closer.
+  int passes = 1;
   std::string device = "cpu";
 };
 

@@ -113,6 +113,11 @@ struct DataConfig {
   /// fill about one patch in eight of a kitti-like scene).
   double patch_moving_share = 0.0;
   double patch_moving_min_m = 0.05;
+  /// The share of labeled, unflipped training examples whose frame-1 points are moved by a random fraction a
+  /// (uniform in [0, 1), one per example) of their flow, the target being the rest, (1 − a)·flow: the input the
+  /// later passes of a multi-pass inference (infer/eval --passes) see, frame 1 brought part of the way. 0: none.
+  /// Validation never warps.
+  double label_warp_share = 0.0;
   WindowStart window_start = WindowStart::kRandom;
   WindowPairing window_pairing = WindowPairing::kSame;
   data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
