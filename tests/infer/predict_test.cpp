@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <random>
+#include <utility>
 
 #include "nn/small_model.hpp"
 #include "sceneflow/core/error.hpp"
@@ -44,17 +45,23 @@ nn::FlowNet3D small_model() {
   return model;
 }
 
+// One window of each frame as the network's [1,n,3] inputs, centred on the mean of the whole frame-1 cloud.
+std::pair<at::Tensor, at::Tensor> centred_windows(const core::FramePair& pair, std::int64_t start1, std::int64_t start2,
+                                                  std::int64_t n) {
+  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
+  core::Points a = pair.pos1.middleRows(start1, n), b = pair.pos2.middleRows(start2, n);
+  a.rowwise() -= mean.transpose();
+  b.rowwise() -= mean.transpose();
+  return {at::from_blob(a.data(), {1, n, 3}, at::kFloat).clone(),
+          at::from_blob(b.data(), {1, n, 3}, at::kFloat).clone()};
+}
+
 // Independent reference for one window: centre on the mean of the whole frame-1
 // cloud and run the network directly.
 at::Tensor reference_window(nn::FlowNet3D& model, const core::FramePair& pair, std::int64_t start1,
                             std::int64_t start2, std::int64_t n) {
   at::NoGradGuard no_grad;
-  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
-  core::Points a = pair.pos1.middleRows(start1, n), b = pair.pos2.middleRows(start2, n);
-  a.rowwise() -= mean.transpose();
-  b.rowwise() -= mean.transpose();
-  const auto ta = at::from_blob(a.data(), {1, n, 3}, at::kFloat).clone();
-  const auto tb = at::from_blob(b.data(), {1, n, 3}, at::kFloat).clone();
+  const auto [ta, tb] = centred_windows(pair, start1, start2, n);
   return model->forward(ta, tb)[0];
 }
 
@@ -91,13 +98,8 @@ TEST(PredictFlow, ASecondPassAddsTheFlowPredictedFromFrameOneMovedByTheFirst) {
   // Reference: each window centred on the mean of the whole frame 1, run directly, then run again from frame 1
   // moved by that flow.
   at::NoGradGuard no_grad;
-  const Eigen::Vector3f mean = pair.pos1.colwise().mean().transpose();
   for (std::int64_t start : {0, 128}) {
-    core::Points a = pair.pos1.middleRows(start, 128), b = pair.pos2.middleRows(start, 128);
-    a.rowwise() -= mean.transpose();
-    b.rowwise() -= mean.transpose();
-    const at::Tensor ta = at::from_blob(a.data(), {1, 128, 3}, at::kFloat).clone();
-    const at::Tensor tb = at::from_blob(b.data(), {1, 128, 3}, at::kFloat).clone();
+    const auto [ta, tb] = centred_windows(pair, start, start, 128);
     const at::Tensor first = model->forward(ta, tb);
     const at::Tensor second = model->forward(ta + first, tb);
     ASSERT_GT((second - first).abs().max().item<float>(), 1e-3f);  // the second pass sees a different input
