@@ -87,6 +87,14 @@ void add_passes_option(CLI::App* cmd, int& passes) {
       ->capture_default_str();
 }
 
+void add_features_option(CLI::App* cmd, std::string& features) {
+  cmd->add_option("--features", features,
+                  "Per-point features fed to the network: none (zeros, as for LiDAR) or color (the pair's colours, "
+                  "for a model trained with data.features color)")
+      ->check(CLI::IsMember({"none", "color"}))
+      ->capture_default_str();
+}
+
 void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path) {
   if (gate_threshold <= 0) return;
   if (model == nullptr) throw CLI::ValidationError("--gate-threshold", "needs a model (--model)");

@@ -41,6 +41,9 @@ void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold);
 /// --passes: how many network passes inference makes (InferenceOptions::passes).
 void add_passes_option(CLI::App* cmd, int& passes);
 
+/// --features none|color: the network's per-point features (InferenceOptions::features).
+void add_features_option(CLI::App* cmd, std::string& features);
+
 /// Throws CLI::ValidationError naming --gate-threshold when a threshold is set and `model` (read from `path`;
 /// null: none given) has no motion gate.
 void check_gate_threshold(double gate_threshold, const nn::FlowNet3D* model, const std::string& path);

@@ -41,6 +41,7 @@ struct EvalArgs {
   double fov = 360.0;
   double gate_threshold = 0.0;
   int passes = 1;
+  std::string features = "none";
   std::string mean_flow_from;
   std::string protocol = "chunks";
   std::int64_t num_points = 2048;
@@ -204,6 +205,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"fov", a.fov},
             {"gate_threshold", a.gate_threshold},
             {"passes", a.passes},
+            {"features", a.features},
             {"icp_metric", a.icp_metric},
             {"icp_voxel", a.icp_voxel},
             {"drop_non_finite", a.drop_non_finite},
@@ -233,6 +235,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.fov_deg = a.fov;
   inference.gate_threshold = a.gate_threshold;
   inference.passes = a.passes;
+  inference.features = data::parse_input_features(a.features, "--features");
   inference.device = checked_device(global);
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   inference.ego.icp.voxel_size = a.icp_voxel;
@@ -499,6 +502,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
   add_passes_option(cmd, a->passes);
+  add_features_option(cmd, a->features);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");
   cmd->add_option("--journal", a->journal,
                   "Write each pair's scores to this file as soon as they are made; the same command run again "

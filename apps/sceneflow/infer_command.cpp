@@ -55,6 +55,7 @@ struct InferArgs {
   double fov = 360.0;
   double gate_threshold = 0.0;
   int passes = 1;
+  std::string features = "none";
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::string render;
@@ -151,6 +152,7 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.fov_deg = a.fov;
   o.gate_threshold = a.gate_threshold;
   o.passes = a.passes;
+  o.features = data::parse_input_features(a.features, "--features");
   o.device = checked_device(global);
   return o;
 }
@@ -416,6 +418,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
   add_passes_option(cmd, a->passes);
+  add_features_option(cmd, a->features);
   cmd->add_option("--refine", a->refine,
                   "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "
                   "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "

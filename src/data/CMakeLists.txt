@@ -1,4 +1,5 @@
 add_library(sceneflow_data
+  features.cpp
   transforms.cpp
 )
 add_library(sceneflow::data ALIAS sceneflow_data)

@@ -89,11 +89,26 @@ Indices sample(const core::Points& points, std::int64_t n, Sampling sampling, st
   return Indices(p, p + n);
 }
 
-at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Tensor& pos2,
-                     const InferenceOptions& options) {
+// The frames the network sees (centred, ground-free) and their colours (null: zero features).
+struct Frames {
+  const core::Points& pos1;
+  const core::Points& pos2;
+  const core::Points* color1 = nullptr;
+  const core::Points* color2 = nullptr;
+};
+
+// [B,n,3] colours of the windows, or undefined (zero features) without colours.
+at::Tensor gather_colors(const core::Points* colors, const std::vector<Indices>& windows) {
+  return colors ? gather_windows(*colors, windows) : at::Tensor();
+}
+
+at::Tensor run_model(nn::FlowNet3D& model, const at::Tensor& pos1, const at::Tensor& pos2, const at::Tensor& color1,
+                     const at::Tensor& color2, const InferenceOptions& options) {
   const c10::Device device(options.device);
-  if (options.gate_threshold <= 0.0) return model->forward(pos1.to(device), pos2.to(device)).to(at::kCPU).contiguous();
-  const nn::FlowNet3DOutput out = model->forward_parts(pos1.to(device), pos2.to(device));
+  const auto on_device = [&device](const at::Tensor& t) { return t.defined() ? t.to(device) : t; };
+  const nn::FlowNet3DOutput out =
+      model->forward_parts(pos1.to(device), pos2.to(device), on_device(color1), on_device(color2));
+  if (options.gate_threshold <= 0.0) return out.flow.to(at::kCPU).contiguous();
   return nn::hard_gated(out.flow, out.gate_logit, options.gate_threshold).to(at::kCPU).contiguous();
 }
 
@@ -112,8 +127,10 @@ Indices in_domain(const core::Points& points, const InferenceOptions& options) {
 }
 
 // The patch protocol (Protocol::kPatches).
-void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
-                     const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
+void predict_patches(nn::FlowNet3D& model, const Frames& frames, const InferenceOptions& options, core::Points& flow,
+                     std::vector<std::uint8_t>& predicted) {
+  const core::Points& pos1 = frames.pos1;
+  const core::Points& pos2 = frames.pos2;
   const std::int64_t n = options.num_points;
   const std::int64_t n1 = pos1.rows();
   const std::int64_t seeds = std::min(n1, std::max<std::int64_t>(1, (2 * n1 + n - 1) / n));
@@ -124,12 +141,12 @@ void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core:
   for (std::int64_t first = 0; first < seeds; first += batch) {
     const std::int64_t last = std::min(seeds, first + batch);
     const auto b = last - first;
-    std::vector<Indices> patches1;
+    std::vector<Indices> patches1, patches2;
     at::Tensor in1 = at::empty({b, n, 3}, at::kFloat), in2 = at::empty({b, n, 3}, at::kFloat);
     for (std::int64_t k = first; k < last; ++k) {
       const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
       Indices idx1 = data::nearest_indices(pos1, centre, n);
-      const Indices idx2 = data::nearest_indices(pos2, centre, n);
+      Indices idx2 = data::nearest_indices(pos2, centre, n);
       core::Points p1 = core::select_rows(pos1, idx1), p2 = core::select_rows(pos2, idx2);
       const Eigen::Vector3f offset = -data::centroid(p1);
       data::translate(p1, offset);
@@ -137,8 +154,10 @@ void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core:
       std::copy_n(p1.data(), n * 3, in1.data_ptr<float>() + (k - first) * n * 3);
       std::copy_n(p2.data(), n * 3, in2.data_ptr<float>() + (k - first) * n * 3);
       patches1.push_back(std::move(idx1));
+      patches2.push_back(std::move(idx2));
     }
-    const at::Tensor out = run_model(model, in1, in2, options);
+    const at::Tensor out = run_model(model, in1, in2, gather_colors(frames.color1, patches1),
+                                     gather_colors(frames.color2, patches2), options);
     const float* src = out.data_ptr<float>();
     for (std::int64_t k = first; k < last; ++k) {
       const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
@@ -171,8 +190,10 @@ void predict_patches(nn::FlowNet3D& model, const core::Points& pos1, const core:
 }
 
 // Flow of the frame-1 points of (pos1, pos2), both already centred and free of ground.
-void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
-                     const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
+void predict_centred(nn::FlowNet3D& model, const Frames& frames, const InferenceOptions& options, core::Points& flow,
+                     std::vector<std::uint8_t>& predicted) {
+  const core::Points& pos1 = frames.pos1;
+  const core::Points& pos2 = frames.pos2;
   const std::int64_t n = options.num_points;
   const std::int64_t n1 = pos1.rows(), n2 = pos2.rows();
   flow = core::Points::Zero(n1, 3);
@@ -183,7 +204,9 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
     const Indices idx1 = sample(pos1, n, options.sampling, rng);
     const Indices idx2 = sample(pos2, n, options.sampling, rng);
     const at::Tensor sampled1 = gather_windows(pos1, {idx1});
-    const at::Tensor sampled_flow = run_model(model, sampled1, gather_windows(pos2, {idx2}), options);
+    const at::Tensor sampled_flow =
+        run_model(model, sampled1, gather_windows(pos2, {idx2}), gather_colors(frames.color1, {idx1}),
+                  gather_colors(frames.color2, {idx2}), options);
     const at::Tensor full = ops::three_interpolate(to_tensor(pos1).unsqueeze(0), sampled1, sampled_flow);
     std::copy_n(full.data_ptr<float>(), n1 * 3, flow.data());
     std::fill(predicted.begin(), predicted.end(), 1);
@@ -191,7 +214,7 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
   }
 
   if (options.protocol == Protocol::kPatches) {
-    predict_patches(model, pos1, pos2, options, flow, predicted);
+    predict_patches(model, frames, options, flow, predicted);
     return;
   }
 
@@ -215,7 +238,8 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
       w1.push_back(windows[w].first);
       w2.push_back(windows[w].second);
     }
-    const at::Tensor out = run_model(model, gather_windows(pos1, w1), gather_windows(pos2, w2), options);
+    const at::Tensor out = run_model(model, gather_windows(pos1, w1), gather_windows(pos2, w2),
+                                     gather_colors(frames.color1, w1), gather_colors(frames.color2, w2), options);
     const float* src = out.data_ptr<float>();
     for (std::size_t w = 0; w < w1.size(); ++w) {
       for (std::int64_t i = 0; i < n; ++i, src += 3) {
@@ -229,13 +253,15 @@ void predict_centred(nn::FlowNet3D& model, const core::Points& pos1, const core:
 }
 
 // predict_centred, options.passes times: each pass from the frame-1 points moved by the flow so far.
-void predict_passes(nn::FlowNet3D& model, const core::Points& pos1, const core::Points& pos2,
-                    const InferenceOptions& options, core::Points& flow, std::vector<std::uint8_t>& predicted) {
-  predict_centred(model, pos1, pos2, options, flow, predicted);
+// The moved points keep their colours.
+void predict_passes(nn::FlowNet3D& model, const Frames& frames, const InferenceOptions& options, core::Points& flow,
+                    std::vector<std::uint8_t>& predicted) {
+  predict_centred(model, frames, options, flow, predicted);
   for (int pass = 1; pass < options.passes; ++pass) {
     core::Points step;
     std::vector<std::uint8_t> step_predicted;
-    predict_centred(model, pos1 + flow, pos2, options, step, step_predicted);
+    const core::Points moved = frames.pos1 + flow;
+    predict_centred(model, Frames{moved, frames.pos2, frames.color1, frames.color2}, options, step, step_predicted);
     for (Eigen::Index i = 0; i < flow.rows(); ++i) {
       if (predicted[static_cast<std::size_t>(i)] && step_predicted[static_cast<std::size_t>(i)])
         flow.row(i) += step.row(i);
@@ -268,6 +294,10 @@ NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& 
   }
   in.pos1 = core::select_rows(all1, in.domain1);
   in.pos2 = core::select_rows(all2, in.domain2);
+  if (options.features == data::InputFeatures::kColor) {
+    in.color1 = core::select_rows(core::select_rows(data::frame_colors(pair, 1), in.keep1), in.domain1);
+    in.color2 = core::select_rows(core::select_rows(data::frame_colors(pair, 2), in.keep2), in.domain2);
+  }
   in.uncentred1 = in.pos1;
   const Eigen::Vector3f offset = -data::centroid(in.pos1);
   data::translate(in.pos1, offset);
@@ -295,7 +325,16 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
 
   core::Points flow;
   std::vector<std::uint8_t> predicted;
-  predict_passes(model, input.pos1, input.pos2, options, flow, predicted);
+  if (options.features == data::InputFeatures::kColor && !input.color1) {
+    throw core::Error("inference: colour features asked for, but the prepared input has no colours");
+  }
+  if (input.color1 && model->options().in_features() != 3) {
+    throw core::ConfigError(
+        "features", "color needs a model with in_features 3, got " + std::to_string(model->options().in_features()));
+  }
+  const Frames frames{input.pos1, input.pos2, input.color1 ? &*input.color1 : nullptr,
+                      input.color2 ? &*input.color2 : nullptr};
+  predict_passes(model, frames, options, flow, predicted);
   if (compensated) flow = registration::compose_flow(input.uncentred1, ego, flow);
 
   FlowPrediction result;

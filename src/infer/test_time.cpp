@@ -66,8 +66,10 @@ FlowPrediction predict_flow_test_time(const nn::FlowNet3D& model, const core::Fr
   std::mt19937_64 rng(tto.seed);
   std::uniform_int_distribution<std::int64_t> seed_point(0, n1 - 1);
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(tto.lr));
-  const losses::FlowFunction flow = [&net](const at::Tensor& from, const at::Tensor& to) {
-    return net->forward(from, to);
+  // Colours (with options.features color) follow their points; the cycle's reverse pass targets frame 1.
+  at::Tensor color1, color2, pos2;
+  const losses::FlowFunction flow = [&](const at::Tensor& from, const at::Tensor& to) {
+    return net->forward(from, to, color1, !color1.defined() || to.is_same(pos2) ? color2 : color1);
   };
   bool diverged = false;
   for (std::int64_t step = 0; step < tto.steps && !diverged; ++step) {
@@ -86,7 +88,12 @@ FlowPrediction predict_flow_test_time(const nn::FlowNet3D& model, const core::Fr
       }
     }
     const at::Tensor pos1 = gather(input.pos1, rows1, offsets).to(device);
-    const at::Tensor pos2 = gather(input.pos2, rows2, offsets).to(device);
+    pos2 = gather(input.pos2, rows2, offsets).to(device);
+    if (input.color1) {
+      const std::vector<Eigen::Vector3f> none(offsets.size(), Eigen::Vector3f::Zero());
+      color1 = gather(*input.color1, rows1, none).to(device);
+      color2 = gather(*input.color2, rows2, none).to(device);
+    }
     adam.zero_grad();
     const losses::SelfSupervisedLoss loss = losses::self_supervised_loss(flow, pos1, pos2, tto.loss);
     const double value = loss.total.item<double>();

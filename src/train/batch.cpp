@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/data/features.hpp"
 
 namespace sceneflow::train {
 
@@ -101,9 +102,13 @@ void copy_points(const core::Points& points, float* dst) {
 Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng) {
   const core::Points* p1 = &pair.pos1;
   const core::Points* p2 = &pair.pos2;
+  const bool colored = data.features == data::InputFeatures::kColor;
+  const core::Points* c1 = colored ? &data::frame_colors(pair, 1) : nullptr;
+  const core::Points* c2 = colored ? &data::frame_colors(pair, 2) : nullptr;
   if (flip) {
     if (pair.flow) throw core::Error("temporal flip of a labeled pair: its flow has no reverse-direction meaning");
     std::swap(p1, p2);
+    std::swap(c1, c2);
   }
   const std::int64_t n = data.num_points, n1 = p1->rows(), n2 = p2->rows();
   if (n1 == 0 || n2 == 0) throw core::Error("cannot sample an empty frame");
@@ -145,6 +150,10 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
   out.flipped = flip;
   out.pos1 = core::select_rows(*p1, idx1);
   out.pos2 = core::select_rows(*p2, idx2);
+  if (colored) {
+    out.color1 = core::select_rows(*c1, idx1);
+    out.color2 = core::select_rows(*c2, idx2);
+  }
   if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
   if (out.flow && data.label_warp_share > 0.0 &&
       std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.label_warp_share) {
@@ -254,6 +263,10 @@ Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step)
   batch.pos1 = at::empty({b, n, 3}, at::kFloat);
   batch.pos2 = at::empty({b, n, 3}, at::kFloat);
   batch.labeled = at::zeros({b}, at::kBool);
+  if (data_.features == data::InputFeatures::kColor) {
+    batch.color1 = at::empty({b, n, 3}, at::kFloat);
+    batch.color2 = at::empty({b, n, 3}, at::kFloat);
+  }
   std::vector<std::optional<core::Points>> flows(static_cast<std::size_t>(b));
   bool any_labeled = false;
   for (std::int64_t s = 0; s < b; ++s) {
@@ -271,6 +284,10 @@ Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step)
     }
     copy_points(example.pos1, batch.pos1.data_ptr<float>() + s * n * 3);
     copy_points(example.pos2, batch.pos2.data_ptr<float>() + s * n * 3);
+    if (example.color1) {
+      copy_points(*example.color1, batch.color1.data_ptr<float>() + s * n * 3);
+      copy_points(*example.color2, batch.color2.data_ptr<float>() + s * n * 3);
+    }
     batch.items.push_back(slot.item);
     batch.flipped.push_back(flip ? 1 : 0);
     if (example.flow) {

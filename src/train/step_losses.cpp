@@ -46,9 +46,14 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
                               ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
                               : at::Tensor();
   // The gate's logits of the first pass (the forward one, X to Y), for the gate term.
+  // Colour features, where the batch has them: the moving points keep frame 1's colours, and the target frame
+  // is pos2 (the forward pass) or pos1 (the cycle's reverse pass).
+  const at::Tensor color1 = batch.color1.defined() ? batch.color1.to(device, dtype) : at::Tensor();
+  const at::Tensor color2 = batch.color2.defined() ? batch.color2.to(device, dtype) : at::Tensor();
   at::Tensor gate_logit;
-  const losses::FlowFunction g = [&model, &gate_logit](const at::Tensor& from, const at::Tensor& to) {
-    nn::FlowNet3DOutput parts = model->forward_parts(from, to);
+  const losses::FlowFunction g = [&](const at::Tensor& from, const at::Tensor& to) {
+    const at::Tensor& to_color = !color1.defined() ? color1 : to.is_same(pos2) ? color2 : color1;
+    nn::FlowNet3DOutput parts = model->forward_parts(from, to, color1, to_color);
     if (!gate_logit.defined()) gate_logit = parts.gate_logit;
     return parts.flow;
   };

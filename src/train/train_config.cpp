@@ -150,6 +150,8 @@ DataConfig read_data(const json& j) {
   r.read("patch_moving_share", d.patch_moving_share);
   r.read("patch_moving_min_m", d.patch_moving_min_m);
   r.read("label_warp_share", d.label_warp_share);
+  std::string features = data::to_string(d.features);
+  r.read("features", features);
   std::string ego = registration::to_string(d.ego_motion);
   r.read("ego_motion", ego);
   r.read("drop_non_finite", d.drop_non_finite);
@@ -163,6 +165,7 @@ DataConfig read_data(const json& j) {
   detail::require_at_least("data.val_scenes", d.val_scenes, 0);
   detail::require_at_least("data.num_points", d.num_points, 1);
   d.ego_motion = registration::parse_ego_motion(ego, "data.ego_motion");
+  d.features = data::parse_input_features(features, "data.features");
   d.sampling = parse_point_sampling(sampling, "data.sampling");
   d.window_start = parse_window_start(window_start, "data.window_start");
   d.window_pairing = parse_window_pairing(window_pairing, "data.window_pairing");
@@ -370,6 +373,7 @@ json train_config_to_json(const TrainConfig& c) {
                {"patch_moving_share", c.data.patch_moving_share},
                {"patch_moving_min_m", c.data.patch_moving_min_m},
                {"label_warp_share", c.data.label_warp_share},
+               {"features", data::to_string(c.data.features)},
                {"ego_motion", registration::to_string(c.data.ego_motion)},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},

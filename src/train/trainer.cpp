@@ -379,6 +379,10 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     throw core::ConfigError("data.num_points", fmt::format("must be >= the model's sa1.npoint ({}), got {}",
                                                            config.model->sa1().npoint(), config.data.num_points));
   }
+  if (config.data.features == data::InputFeatures::kColor && config.model->in_features() != 3) {
+    throw core::ConfigError("data.features",
+                            fmt::format("color needs a model with in_features 3, got {}", config.model->in_features()));
+  }
   model->set_gate_shapes_features(config.objective.gate_shapes_features);
   config_json = train_config_to_json(config);
 

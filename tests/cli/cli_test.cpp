@@ -288,6 +288,13 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
     const CliRun no_pass = run(command + " -m " + dir + "/model.pt --num-points 128 --passes 0");
     EXPECT_EQ(no_pass.code, 2) << no_pass.output;
     EXPECT_NE(no_pass.output.find("--passes"), std::string::npos) << no_pass.output;
+    const CliRun bad_features = run(command + " -m " + dir + "/model.pt --num-points 128 --features rgb");
+    EXPECT_EQ(bad_features.code, 2) << bad_features.output;
+    EXPECT_NE(bad_features.output.find("--features"), std::string::npos) << bad_features.output;
+    // Colour features on pairs that have none: one line naming what is missing.
+    const CliRun no_colours = run(command + " -m " + dir + "/model.pt --num-points 128 --features color");
+    EXPECT_EQ(no_colours.code, 1) << no_colours.output;
+    EXPECT_NE(no_colours.output.find("no color1"), std::string::npos) << no_colours.output;
   }
   // Two passes of a model run and score.
   const CliRun two = run("eval " + dir + "/data/test -m " + dir + "/model.pt --num-points 128 --passes 2");

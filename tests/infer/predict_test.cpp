@@ -110,6 +110,78 @@ TEST(PredictFlow, ASecondPassAddsTheFlowPredictedFromFrameOneMovedByTheFirst) {
   EXPECT_THROW(predict_flow(model, pair, options), core::ConfigError);
 }
 
+core::Points random_colors(std::int64_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  core::Points c(n, 3);
+  for (std::int64_t i = 0; i < n; ++i) c.row(i) << u(rng), u(rng), u(rng);
+  return c;
+}
+
+at::Tensor rows_tensor(const core::Points& points, std::int64_t first, std::int64_t n) {
+  core::Points rows = points.middleRows(first, n);
+  return at::from_blob(rows.data(), {1, n, 3}, at::kFloat).clone();
+}
+
+TEST(PredictFlow, ColourFeaturesReachTheNetworkWithTheirPointsInEveryPass) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(256, 256, 9);
+  pair.color1 = random_colors(256, 10);
+  pair.color2 = random_colors(256, 11);
+  InferenceOptions options;
+  options.protocol = Protocol::kChunks;
+  options.num_points = 128;
+  options.passes = 2;
+  options.features = data::InputFeatures::kColor;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  options.features = data::InputFeatures::kNone;
+  const FlowPrediction zeros = predict_flow(model, pair, options);
+  EXPECT_GT((p.flow - zeros.flow).cwiseAbs().maxCoeff(), 1e-3f);  // the colours change what the network says
+
+  // Reference: each window run directly with its points' colours, the second pass from frame 1 moved by the first
+  // and still carrying frame 1's colours.
+  at::NoGradGuard no_grad;
+  for (std::int64_t start : {0, 128}) {
+    const auto [ta, tb] = centred_windows(pair, start, start, 128);
+    const at::Tensor ca = rows_tensor(*pair.color1, start, 128), cb = rows_tensor(*pair.color2, start, 128);
+    const at::Tensor first = model->forward(ta, tb, ca, cb);
+    const at::Tensor second = model->forward(ta + first, tb, ca, cb);
+    expect_rows_match(p.flow, start, (first + second)[0]);
+  }
+}
+
+TEST(PredictFlow, ColourFeaturesFollowThePatchesAndAreRequiredWhenAskedFor) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(500, 450, 12);
+  pair.color1 = random_colors(500, 13);
+  pair.color2 = random_colors(450, 14);
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 128;
+  options.features = data::InputFeatures::kColor;
+  const FlowPrediction p = predict_flow(model, pair, options);
+  // The first seed's patch (point 0), run directly with the colours of its points.
+  const data::Indices idx1 = data::nearest_indices(pair.pos1, pair.pos1.row(0).transpose(), 128);
+  const data::Indices idx2 = data::nearest_indices(pair.pos2, pair.pos1.row(0).transpose(), 128);
+  core::Points a = core::select_rows(pair.pos1, idx1), b = core::select_rows(pair.pos2, idx2);
+  core::Points ca = core::select_rows(*pair.color1, idx1), cb = core::select_rows(*pair.color2, idx2);
+  const Eigen::RowVector3f mean = a.colwise().mean();
+  a.rowwise() -= mean;
+  b.rowwise() -= mean;
+  at::NoGradGuard no_grad;
+  const at::Tensor direct = model->forward(rows_tensor(a, 0, 128), rows_tensor(b, 0, 128), rows_tensor(ca, 0, 128),
+                                           rows_tensor(cb, 0, 128))[0];
+  const auto row0 = std::find(idx1.begin(), idx1.end(), 0) - idx1.begin();
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p.flow(0, c), direct[row0][c].item<float>(), 1e-4f);
+
+  pair.color2.reset();
+  EXPECT_THROW(predict_flow(model, pair, options), core::Error);
+  pair.color2 = random_colors(449, 15);  // one row short of frame 2
+  EXPECT_THROW(predict_flow(model, pair, options), core::Error);
+  EXPECT_EQ(data::parse_input_features("color", "features"), data::InputFeatures::kColor);
+  EXPECT_THROW(data::parse_input_features("rgb", "features"), core::ConfigError);
+}
+
 TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRest) {
   nn::FlowNet3D model(test::small_options().motion_gate(true));
   test::randomize_batch_norm(model, 5);

@@ -6,4 +6,5 @@ sceneflow_add_test_suite(test_train
     checkpoint_test.cpp
     trainer_test.cpp
     distributed_test.cpp
+    step_losses_test.cpp
   LIBS sceneflow::train sceneflow::io sceneflow::nn torch)

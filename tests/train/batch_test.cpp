@@ -112,6 +112,39 @@ TEST(PrepareExample, RandomSubsetsAreDistinctPointsOfEachWholeFrameWithFlowFollo
   EXPECT_EQ(seen.size(), 30u);
 }
 
+TEST(PrepareExample, ColourFeaturesFollowTheirPointsThroughSamplingAndFlip) {
+  // Colour (i / 100, 0.1, 0) on frame-1 point i and (i / 100, 0.9, 0) on frame-2 point i.
+  core::FramePair pair = numbered_pair(50, 60);
+  pair.color1 = core::Points::Zero(50, 3);
+  pair.color2 = core::Points::Zero(60, 3);
+  for (int i = 0; i < 50; ++i) pair.color1->row(i) << static_cast<float>(i) / 100.f, 0.1f, 0.f;
+  for (int i = 0; i < 60; ++i) pair.color2->row(i) << static_cast<float>(i) / 100.f, 0.9f, 0.f;
+  DataConfig d;
+  d.num_points = 30;
+  d.sampling = PointSampling::kRandom;
+  d.features = data::InputFeatures::kColor;
+  for (const bool flip : {false, true}) {
+    std::mt19937_64 rng(7);
+    const Example e = prepare_example(pair, d, flip, rng);
+    ASSERT_TRUE(e.color1 && e.color2);
+    // Centred on the mean of the whole frame presented first: x = index - 24.5 (frame 1) or 29.5 (frame 2).
+    const float mean_x = flip ? 29.5f : 24.5f;
+    for (int i = 0; i < 30; ++i) {
+      EXPECT_NEAR((*e.color1)(i, 0) * 100.f, e.pos1(i, 0) + mean_x, 1e-3f) << i;
+      EXPECT_NEAR((*e.color2)(i, 0) * 100.f, e.pos2(i, 0) + mean_x, 1e-3f) << i;
+      EXPECT_FLOAT_EQ((*e.color1)(i, 1), flip ? 0.9f : 0.1f);
+      EXPECT_FLOAT_EQ((*e.color2)(i, 1), flip ? 0.1f : 0.9f);
+    }
+  }
+  // Without colours asked for, none are carried; asked for, a pair without them is an error.
+  d.features = data::InputFeatures::kNone;
+  std::mt19937_64 rng(7);
+  EXPECT_FALSE(prepare_example(pair, d, false, rng).color1);
+  d.features = data::InputFeatures::kColor;
+  pair.color1.reset();
+  EXPECT_THROW(prepare_example(pair, d, false, rng), core::Error);
+}
+
 TEST(PrepareExample, PatchesCentreOnMovingPointsAtTheConfiguredShare) {
   // 1,000 points one metre apart on a line; the last ten move 0.2 m, the rest 0.01 m (below the 0.05 m limit).
   core::FramePair pair = numbered_pair(1000, 1000);

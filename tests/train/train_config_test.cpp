@@ -44,6 +44,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   j["data"]["sampling"] = "fps";
   j["data"]["window_pairing"] = "matched";
   j["data"]["ground"] = "ransac";
+  j["data"]["features"] = "color";
   j["data"]["val"] = json::array({{{"path", "/v"}, {"labels", false}, {"kind", "pairs"}}});
   j["optim"] = {{"lr", 3e-4}, {"lr_decay", 0.5}, {"lr_decay_every", 100}, {"grad_clip", 10.0}};
   j["schedule"] = {{"steps", 77}, {"best_metric", "loss"}, {"val_gate_threshold", 0.5}};
@@ -53,6 +54,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   EXPECT_EQ(train_config_to_json(train_config_from_json(once)), once);
   EXPECT_EQ(once["objective"]["type"], "mixed");
   EXPECT_EQ(once["data"]["window_pairing"], "matched");
+  EXPECT_EQ(once["data"]["features"], "color");
   EXPECT_EQ(once["data"]["val"][0]["labels"], false);
   EXPECT_EQ(once["schedule"]["steps"], 77);
   EXPECT_EQ(once["schedule"]["val_gate_threshold"], 0.5);
@@ -135,6 +137,9 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   j = minimal();
   j["data"]["label_warp_share"] = -0.1;
   EXPECT_EQ(error_of(j).rfind("data.label_warp_share: must lie in [0,1]", 0), 0u) << error_of(j);
+  j = minimal();
+  j["data"]["features"] = "rgb";
+  EXPECT_EQ(error_of(j).rfind("data.features: unknown features 'rgb'", 0), 0u) << error_of(j);
   j = minimal();
   j["schedule"] = {{"val_gate_threshold", 1.0}};
   EXPECT_EQ(error_of(j).rfind("schedule.val_gate_threshold: must lie in [0, 1), got 1", 0), 0u) << error_of(j);

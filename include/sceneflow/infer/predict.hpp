@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/data/features.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
@@ -80,6 +81,9 @@ struct InferenceOptions {
   /// the network predicts from there to frame 2 (each pass under the same protocol), so a point that moved
   /// farther than the flow embedding reaches can be matched once the first pass has brought it closer.
   int passes = 1;
+  /// Per-point features: none (zeros) or color (the pair's colours, for a model trained with data.features
+  /// color; a pair without colours is then an error).
+  data::InputFeatures features = data::InputFeatures::kNone;
   std::string device = "cpu";
 };
 
@@ -111,6 +115,8 @@ struct NetworkInput {
   data::Indices domain1, domain2;  ///< rows of keep1 / keep2 within the network's domain
   core::Points pos1, pos2;         ///< the domain points, centred (frame 2 compensated)
   core::Points uncentred1;         ///< pos1 before centring
+  /// The domain points' colours, with options.features color (else empty)
+  std::optional<core::Points> color1, color2;
   std::optional<registration::RigidMotion> ego;  ///< with compensation
 };
 

@@ -21,13 +21,16 @@ struct Example {
   core::Points pos1;                 ///< [N,3]
   core::Points pos2;                 ///< [N,3]
   std::optional<core::Points> flow;  ///< [N,3] ground truth of the pos1 points, when labeled
+  /// [N,3] colours of the pos1 / pos2 points, with DataConfig::features color (else empty)
+  std::optional<core::Points> color1, color2;
   bool flipped = false;              ///< presented as (Y, X)
 };
 
 /// Samples and centres a ground-free pair (see DataConfig: window / random / fps). With `flip` the frames
 /// are swapped first (the pair must then be unlabeled). Every random draw comes from `rng`.
 /// Clouds with fewer than N points are padded by repeating indices cyclically (window) or as
-/// data::random_subsample / farthest_point_subsample pad.
+/// data::random_subsample / farthest_point_subsample pad. With data.features color the colours follow their
+/// points (core::Error when the pair has none).
 Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng);
 
 /// What one batch slot holds: a pair, the seed of its random draws and whether it may be flipped.
@@ -54,6 +57,8 @@ struct Batch {
   at::Tensor pos2;     ///< [B,N,3] float32
   at::Tensor flow;     ///< [B,N,3] float32 (zeros for unlabeled slots), undefined when no slot is labeled
   at::Tensor labeled;  ///< [B] bool
+  /// [B,N,3] float32 colours of the pos1 / pos2 points, with DataConfig::features color; undefined (zeros) otherwise
+  at::Tensor color1, color2;
   std::vector<std::int64_t> items;
   std::vector<std::uint8_t> flipped;
   double prepare_seconds = 0;  ///< wall time spent preparing this batch

@@ -9,7 +9,7 @@
 ///               "sim": {...}, "labels": true} for pairs simulated on demand), "ego_motion": "none",
 ///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
 ///              "window_start": "random", "window_pairing": "same", "ground": "labels", "height_threshold": -1.4,
-///              "drop_non_finite": false, "cache_size": 100000, "workers": 2},
+///              "features": "none", "drop_non_finite": false, "cache_size": 100000, "workers": 2},
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
 ///     "init": {"zero_head": false},
 ///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1,
@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "sceneflow/data/features.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/losses/self_supervised_loss.hpp"
 #include "sceneflow/nn/flownet3d_options.hpp"
@@ -118,6 +119,9 @@ struct DataConfig {
   /// later passes of a multi-pass inference (infer/eval --passes) see, frame 1 brought part of the way. 0: none.
   /// Validation never warps.
   double label_warp_share = 0.0;
+  /// Per-point features fed to the network: none (zeros) or color (the pairs' colours; a pair without them is
+  /// an error naming its file). The model's in_features must then be 3.
+  data::InputFeatures features = data::InputFeatures::kNone;
   WindowStart window_start = WindowStart::kRandom;
   WindowPairing window_pairing = WindowPairing::kSame;
   data::GroundRemovalOptions ground;  ///< default: height threshold -1.4 m
