@@ -280,7 +280,7 @@ TEST(Cli, EvalScoresModelsUnderEachEgoMotionBesideTheReferenceBaselines) {
   EXPECT_EQ(no_poses.code, 1) << no_poses.output;
   EXPECT_NE(no_poses.output.find("poses"), std::string::npos) << no_poses.output;
   // A hard gate needs a model with a motion gate.
-  for (const std::string command : {"eval " + dir + "/data/test", "infer " + dir + "/data/test/000000.npz"}) {
+  for (const std::string& command : {"eval " + dir + "/data/test", "infer " + dir + "/data/test/000000.npz"}) {
     const CliRun ungated = run(command + " -m " + dir + "/model.pt --num-points 128 --gate-threshold 0.5");
     EXPECT_EQ(ungated.code, 2) << ungated.output;
     EXPECT_NE(ungated.output.find("--gate-threshold: " + dir + "/model.pt has no motion gate"), std::string::npos)
