@@ -154,7 +154,14 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
     out.color1 = core::select_rows(*c1, idx1);
     out.color2 = core::select_rows(*c2, idx2);
   }
-  if (pair.flow && !flip) out.flow = core::select_rows(*pair.flow, idx1);
+  if (pair.flow && !flip) {
+    out.flow = core::select_rows(*pair.flow, idx1);
+    const auto valid = pair.labels.find("valid");
+    if (valid != pair.labels.end() && static_cast<std::int64_t>(valid->second.size()) == n1) {
+      out.valid.reserve(idx1.size());
+      for (const std::int64_t i : idx1) out.valid.push_back(valid->second[static_cast<std::size_t>(i)] != 0 ? 1 : 0);
+    }
+  }
   if (out.flow && data.label_warp_share > 0.0 &&
       std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.label_warp_share) {
     const auto a = static_cast<float>(std::uniform_real_distribution<double>(0.0, 1.0)(rng));
@@ -290,6 +297,11 @@ Batch ExampleSource::batch(const std::vector<SlotPlan>& plan, std::int64_t step)
     }
     batch.items.push_back(slot.item);
     batch.flipped.push_back(flip ? 1 : 0);
+    if (!example.valid.empty()) {
+      if (!batch.valid.defined()) batch.valid = at::ones({b, n}, at::kBool);
+      bool* valid = batch.valid.data_ptr<bool>() + s * n;
+      for (std::int64_t i = 0; i < n; ++i) valid[i] = example.valid[static_cast<std::size_t>(i)] != 0;
+    }
     if (example.flow) {
       any_labeled = true;
       batch.labeled[s] = true;

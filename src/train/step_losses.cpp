@@ -41,10 +41,14 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   const at::Tensor pos1 = batch.pos1.to(device, dtype);
   const at::Tensor pos2 = batch.pos2.to(device, dtype);
   const at::Tensor truth = batch.flow.defined() ? batch.flow.to(device, dtype) : at::Tensor();
-  // Slots without labels are masked out of Eq. 1 (mixed batches).
-  const at::Tensor mask = batch.labeled.defined()
-                              ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
-                              : at::Tensor();
+  // Slots without labels are masked out of Eq. 1 (mixed batches), and so are points whose ground truth frame 2
+  // cannot show (occluded or out of view: the pairs' "valid" label), as FlowNet3D masks FlyingThings3D's.
+  at::Tensor mask = batch.labeled.defined() ? batch.labeled.to(device).unsqueeze(1).expand({pos1.size(0), pos1.size(1)})
+                                            : at::Tensor();
+  if (batch.valid.defined()) {
+    const at::Tensor valid = batch.valid.to(device);
+    mask = mask.defined() ? mask.logical_and(valid) : valid;
+  }
   // The gate's logits of the first pass (the forward one, X to Y), for the gate term.
   // Colour features, where the batch has them: the moving points keep frame 1's colours, and the target frame
   // is pos2 (the forward pass) or pos1 (the cycle's reverse pass).

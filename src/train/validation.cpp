@@ -80,9 +80,16 @@ ValidationResult validate(nn::FlowNet3D& model, const ExampleSource& source, con
         if (!batch.labeled[s].item<bool>()) continue;
         ++labeled;
         const core::Points truth = to_points(batch.flow[s]);
-        r.errors.add(metrics::flow_error_sums(to_points(flow[s]), truth));
-        if (hard_gate) r.soft_errors->add(metrics::flow_error_sums(to_points(soft[s]), truth));
-        r.zero_errors.add(metrics::flow_error_sums(core::Points::Zero(truth.rows(), 3), truth));
+        // Only the points whose ground truth frame 2 can show, as eval scores them.
+        std::vector<std::uint8_t> valid;
+        if (batch.valid.defined()) {
+          const at::Tensor row = batch.valid[s].to(at::kByte).contiguous();
+          valid.assign(row.data_ptr<std::uint8_t>(), row.data_ptr<std::uint8_t>() + row.numel());
+        }
+        const std::vector<std::uint8_t>* scored = valid.empty() ? nullptr : &valid;
+        r.errors.add(metrics::flow_error_sums(to_points(flow[s]), truth, scored));
+        if (hard_gate) r.soft_errors->add(metrics::flow_error_sums(to_points(soft[s]), truth, scored));
+        r.zero_errors.add(metrics::flow_error_sums(core::Points::Zero(truth.rows(), 3), truth, scored));
       }
       r.labeled_pairs += labeled;
       supervised_sum += term_value(l.supervised) * static_cast<double>(labeled);

@@ -145,6 +145,31 @@ TEST(PrepareExample, ColourFeaturesFollowTheirPointsThroughSamplingAndFlip) {
   EXPECT_THROW(prepare_example(pair, d, false, rng), core::Error);
 }
 
+TEST(PrepareExample, TheValidMaskFollowsTheLabeledPointsAndNothingElse) {
+  // Frame-1 point i is valid (its ground truth visible in frame 2) when i is not a multiple of 3.
+  core::FramePair pair = numbered_pair(50, 60);
+  pair.flow = core::Points::Zero(50, 3);
+  pair.labels["valid"].resize(50);
+  for (int i = 0; i < 50; ++i) pair.labels["valid"][static_cast<std::size_t>(i)] = i % 3 != 0 ? 1 : 0;
+  DataConfig d;
+  d.num_points = 30;
+  d.sampling = PointSampling::kRandom;
+  std::mt19937_64 rng(5);
+  const Example e = prepare_example(pair, d, false, rng);
+  ASSERT_EQ(e.valid.size(), 30u);
+  int invalid = 0;
+  for (int i = 0; i < 30; ++i) {
+    const int index = static_cast<int>(std::lround(e.pos1(i, 0) + 24.5f));
+    EXPECT_EQ(e.valid[static_cast<std::size_t>(i)], index % 3 != 0 ? 1 : 0) << index;
+    invalid += e.valid[static_cast<std::size_t>(i)] == 0;
+  }
+  EXPECT_GT(invalid, 0);
+  // Unlabeled (so also flipped) pairs have no ground truth to mask.
+  pair.flow.reset();
+  EXPECT_TRUE(prepare_example(pair, d, true, rng).valid.empty());
+  EXPECT_TRUE(prepare_example(pair, d, false, rng).valid.empty());
+}
+
 TEST(PrepareExample, PatchesCentreOnMovingPointsAtTheConfiguredShare) {
   // 1,000 points one metre apart on a line; the last ten move 0.2 m, the rest 0.01 m (below the 0.05 m limit).
   core::FramePair pair = numbered_pair(1000, 1000);

@@ -60,5 +60,31 @@ TEST(StepLosses, ColourFeaturesGoWithTheirFramesInTheForwardAndTheCyclesReverseP
   EXPECT_FALSE(at::allclose(model->forward(batch.pos1, batch.pos2), flow, 1e-3, 1e-4));  // colours matter
 }
 
+TEST(StepLosses, TheSupervisedLossAndValidationSkipPointsWhoseGroundTruthFrameTwoCannotShow) {
+  at::manual_seed(5);
+  const std::int64_t b = 2, n = 64;
+  Batch batch;
+  batch.pos1 = at::rand({b, n, 3}) * 8.0 - 4.0;
+  batch.pos2 = batch.pos1 + at::randn({b, n, 3}) * 0.02;
+  batch.flow = at::randn({b, n, 3});
+  batch.labeled = at::ones({b}, at::kBool);
+  batch.valid = at::rand({b, n}).gt(0.3);
+  nn::FlowNet3D model(test::small_options().init_seed(2));
+  model->eval();
+  at::NoGradGuard no_grad;
+  ObjectiveConfig objective;
+  objective.type = ObjectiveType::kSupervised;
+  const StepLosses l = compute_losses(model, batch, objective, at::kCPU);
+  const at::Tensor squared = (l.flow - batch.flow).pow(2).sum(2);
+  const double want = squared.masked_select(batch.valid).mean().item<double>();
+  EXPECT_NEAR(l.supervised.item<double>(), want, 1e-5 * want);
+  EXPECT_GT(std::abs(squared.mean().item<double>() - want), 1e-3 * want);  // the mask changed the term
+  // An unlabeled slot stays out, whatever its mask says.
+  batch.labeled[1] = false;
+  const StepLosses one = compute_losses(model, batch, objective, at::kCPU);
+  const double first = squared[0].masked_select(batch.valid[0]).mean().item<double>();
+  EXPECT_NEAR(one.supervised.item<double>(), first, 1e-5 * first);
+}
+
 }  // namespace
 }  // namespace sceneflow::train

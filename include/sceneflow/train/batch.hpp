@@ -21,6 +21,9 @@ struct Example {
   core::Points pos1;                 ///< [N,3]
   core::Points pos2;                 ///< [N,3]
   std::optional<core::Points> flow;  ///< [N,3] ground truth of the pos1 points, when labeled
+  /// [N] 1 where that ground truth can be learned: the pair's "valid" label (0 for a FlyingThings3D point
+  /// occluded or out of view in frame 2), when labeled and the pair has one (else empty: every point)
+  std::vector<std::uint8_t> valid;
   /// [N,3] colours of the pos1 / pos2 points, with DataConfig::features color (else empty)
   std::optional<core::Points> color1, color2;
   bool flipped = false;              ///< presented as (Y, X)
@@ -57,6 +60,9 @@ struct Batch {
   at::Tensor pos2;     ///< [B,N,3] float32
   at::Tensor flow;     ///< [B,N,3] float32 (zeros for unlabeled slots), undefined when no slot is labeled
   at::Tensor labeled;  ///< [B] bool
+  /// [B,N] bool: the points whose ground truth the supervised loss and the validation metrics use (the
+  /// examples' valid masks; every point of a slot without one). Undefined when no example has a mask.
+  at::Tensor valid;
   /// [B,N,3] float32 colours of the pos1 / pos2 points, with DataConfig::features color; undefined (zeros) otherwise
   at::Tensor color1, color2;
   std::vector<std::int64_t> items;
