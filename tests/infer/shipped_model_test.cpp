@@ -1,6 +1,5 @@
-// The shipped residual model, run as its models/README.md says, on kitti-like scenes it was not trained on
-// (seed 77; it was trained on seed 2024): it must keep the skill measured on the test split, where it beats
-// the exact ego motion alone and, guided clusters after it, halves its error.
+// The shipped kitti-like models, run as models/README.md says, on kitti-like scenes they were not trained on
+// (seed 77; they were trained on seed 2024): each must keep the skill measured on the test split.
 #include <gtest/gtest.h>
 
 #include "sceneflow/infer/refine.hpp"
@@ -51,6 +50,53 @@ TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes
   RecordProperty("refined", std::to_string(refined));
   EXPECT_LT(network, 0.95 * ego) << "network " << network << ", ego motion " << ego;
   EXPECT_LT(refined, 0.75 * ego) << "guided clusters " << refined << ", ego motion " << ego;
+}
+
+// The label-free residual model (p8) under the exact ego motion and its hard gate: on the test split it has 60 %
+// of the ego motion's error.
+TEST(ShippedModel, TheLabelFreeResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes) {
+  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-residual-label-free.pt");
+  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
+  spec.seed = 77;
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 1024;
+  options.ground.method = data::GroundRemoval::kLabels;
+  options.ego.source = registration::EgoMotion::kPoses;
+  options.gate_threshold = 0.5;
+  double ego = 0.0, network = 0.0;
+  const int scenes = 3;
+  for (int s = 0; s < scenes; ++s) {
+    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    ego += non_ground_epe(pair, predict_rigid(pair, options.ground, options.ego).flow) / scenes;
+    network += non_ground_epe(pair, predict_flow(model, pair, options).flow) / scenes;
+  }
+  RecordProperty("ego", std::to_string(ego));
+  RecordProperty("network", std::to_string(network));
+  EXPECT_LT(network, 0.85 * ego) << "network " << network << ", ego motion " << ego;
+}
+
+// The label-free raw-mode model (raw1), no ego-motion stage: on the test split it has 28 % of zero flow's error
+// and half of the training split's mean flow's.
+TEST(ShippedModel, TheLabelFreeRawModelLearnedEachScenesMotionOnUnseenKittiLikeScenes) {
+  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-raw-label-free.pt");
+  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
+  spec.seed = 77;
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 1024;
+  options.ground.method = data::GroundRemoval::kLabels;
+  double zero = 0.0, network = 0.0;
+  const int scenes = 3;
+  for (int s = 0; s < scenes; ++s) {
+    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    ASSERT_TRUE(pair.flow);
+    zero += non_ground_epe(pair, core::Points::Zero(pair.pos1.rows(), 3)) / scenes;
+    network += non_ground_epe(pair, predict_flow(model, pair, options).flow) / scenes;
+  }
+  RecordProperty("zero", std::to_string(zero));
+  RecordProperty("network", std::to_string(network));
+  EXPECT_LT(network, 0.5 * zero) << "network " << network << ", zero flow " << zero;
 }
 
 }  // namespace

@@ -24,7 +24,8 @@ step "install into $prefix"
 run cmake --install "$build" --prefix "$prefix"
 for f in lib/cmake/sceneflow/sceneflowConfig.cmake lib/cmake/sceneflow/sceneflowConfigVersion.cmake \
     lib/cmake/sceneflow/sceneflowTargets.cmake include/sceneflow/infer/predict.hpp bin/sceneflow \
-    share/sceneflow/models/flownet3d-flying-small.pt share/sceneflow/models/flownet3d-kitti-residual-gate.pt; do
+    share/sceneflow/models/flownet3d-flying-small.pt share/sceneflow/models/flownet3d-kitti-residual-gate.pt \
+    share/sceneflow/models/flownet3d-kitti-residual-label-free.pt share/sceneflow/models/flownet3d-kitti-raw-label-free.pt; do
   [[ -f "$prefix/$f" ]] || { echo "package test: FAILED: $f not installed" >&2; exit 1; }
 done
 
