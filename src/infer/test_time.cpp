@@ -69,7 +69,7 @@ FlowPrediction predict_flow_test_time(const nn::FlowNet3D& model, const core::Fr
   // Colours (with options.features color) follow their points; the cycle's reverse pass targets frame 1.
   at::Tensor color1, color2, pos2;
   const losses::FlowFunction flow = [&](const at::Tensor& from, const at::Tensor& to) {
-    return net->forward(from, to, color1, !color1.defined() || to.is_same(pos2) ? color2 : color1);
+    return net->forward(from, to, color1, losses::target_features(to, pos2, color1, color2));
   };
   bool diverged = false;
   for (std::int64_t step = 0; step < tto.steps && !diverged; ++step) {

@@ -56,4 +56,9 @@ SelfSupervisedLoss self_supervised_loss(const FlowFunction& flow, const at::Tens
   return out;
 }
 
+const at::Tensor& target_features(const at::Tensor& to, const at::Tensor& pos2, const at::Tensor& features1,
+                                  const at::Tensor& features2) {
+  return to.is_same(pos2) ? features2 : features1;
+}
+
 }  // namespace sceneflow::losses

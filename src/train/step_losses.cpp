@@ -56,8 +56,8 @@ StepLosses compute_losses(nn::FlowNet3D& model, const Batch& batch, const Object
   const at::Tensor color2 = batch.color2.defined() ? batch.color2.to(device, dtype) : at::Tensor();
   at::Tensor gate_logit;
   const losses::FlowFunction g = [&](const at::Tensor& from, const at::Tensor& to) {
-    const at::Tensor& to_color = !color1.defined() ? color1 : to.is_same(pos2) ? color2 : color1;
-    nn::FlowNet3DOutput parts = model->forward_parts(from, to, color1, to_color);
+    nn::FlowNet3DOutput parts =
+        model->forward_parts(from, to, color1, losses::target_features(to, pos2, color1, color2));
     if (!gate_logit.defined()) gate_logit = parts.gate_logit;
     return parts.flow;
   };

@@ -118,6 +118,14 @@ core::Points random_colors(std::int64_t n, std::uint64_t seed) {
   return c;
 }
 
+// moved_pair with random colours on both frames.
+core::FramePair colored_pair(std::int64_t n1, std::int64_t n2, std::uint64_t seed) {
+  core::FramePair pair = moved_pair(n1, n2, seed);
+  pair.color1 = random_colors(n1, seed + 1);
+  pair.color2 = random_colors(n2, seed + 2);
+  return pair;
+}
+
 at::Tensor rows_tensor(const core::Points& points, std::int64_t first, std::int64_t n) {
   core::Points rows = points.middleRows(first, n);
   return at::from_blob(rows.data(), {1, n, 3}, at::kFloat).clone();
@@ -125,9 +133,7 @@ at::Tensor rows_tensor(const core::Points& points, std::int64_t first, std::int6
 
 TEST(PredictFlow, ColourFeaturesReachTheNetworkWithTheirPointsInEveryPass) {
   nn::FlowNet3D model = small_model();
-  core::FramePair pair = moved_pair(256, 256, 9);
-  pair.color1 = random_colors(256, 10);
-  pair.color2 = random_colors(256, 11);
+  const core::FramePair pair = colored_pair(256, 256, 9);
   InferenceOptions options;
   options.protocol = Protocol::kChunks;
   options.num_points = 128;
@@ -152,9 +158,7 @@ TEST(PredictFlow, ColourFeaturesReachTheNetworkWithTheirPointsInEveryPass) {
 
 TEST(PredictFlow, ColourFeaturesFollowThePatchesAndAreRequiredWhenAskedFor) {
   nn::FlowNet3D model = small_model();
-  core::FramePair pair = moved_pair(500, 450, 12);
-  pair.color1 = random_colors(500, 13);
-  pair.color2 = random_colors(450, 14);
+  core::FramePair pair = colored_pair(500, 450, 12);
   InferenceOptions options;
   options.protocol = Protocol::kPatches;
   options.num_points = 128;

@@ -22,14 +22,25 @@ double non_ground_epe(const core::FramePair& pair, const core::Points& flow) {
   return sum / static_cast<double>(n);
 }
 
-TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes) {
-  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-residual-gate.pt");
+// Kitti-like scene s of seed 77 (the models were trained on seed 2024).
+core::FramePair unseen_scene(int s) {
   sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
   spec.seed = 77;
+  return sim::make_scene(spec, "test", s);
+}
+
+// The patch protocol the kitti-like models were trained for, ground removed by labels.
+InferenceOptions patch_options() {
   InferenceOptions options;
   options.protocol = Protocol::kPatches;
   options.num_points = 1024;
   options.ground.method = data::GroundRemoval::kLabels;
+  return options;
+}
+
+TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes) {
+  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-residual-gate.pt");
+  InferenceOptions options = patch_options();
   options.ego.source = registration::EgoMotion::kPoses;
   RefineOptions guided;
   guided.method = Refinement::kClusters;
@@ -37,7 +48,7 @@ TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes
   double ego = 0.0, network = 0.0, refined = 0.0;
   const int scenes = 3;
   for (int s = 0; s < scenes; ++s) {
-    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    const core::FramePair pair = unseen_scene(s);
     ASSERT_TRUE(pair.flow && pair.ego_motion);
     ego += non_ground_epe(pair, predict_rigid(pair, options.ground, options.ego).flow) / scenes;
     FlowPrediction p = predict_flow(model, pair, options);
@@ -56,18 +67,13 @@ TEST(ShippedModel, TheResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes
 // of the ego motion's error.
 TEST(ShippedModel, TheLabelFreeResidualModelBeatsTheExactEgoMotionOnUnseenKittiLikeScenes) {
   nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-residual-label-free.pt");
-  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
-  spec.seed = 77;
-  InferenceOptions options;
-  options.protocol = Protocol::kPatches;
-  options.num_points = 1024;
-  options.ground.method = data::GroundRemoval::kLabels;
+  InferenceOptions options = patch_options();
   options.ego.source = registration::EgoMotion::kPoses;
   options.gate_threshold = 0.5;
   double ego = 0.0, network = 0.0;
   const int scenes = 3;
   for (int s = 0; s < scenes; ++s) {
-    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    const core::FramePair pair = unseen_scene(s);
     ego += non_ground_epe(pair, predict_rigid(pair, options.ground, options.ego).flow) / scenes;
     network += non_ground_epe(pair, predict_flow(model, pair, options).flow) / scenes;
   }
@@ -80,16 +86,11 @@ TEST(ShippedModel, TheLabelFreeResidualModelBeatsTheExactEgoMotionOnUnseenKittiL
 // and half of the training split's mean flow's.
 TEST(ShippedModel, TheLabelFreeRawModelLearnedEachScenesMotionOnUnseenKittiLikeScenes) {
   nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-kitti-raw-label-free.pt");
-  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kKittiLike);
-  spec.seed = 77;
-  InferenceOptions options;
-  options.protocol = Protocol::kPatches;
-  options.num_points = 1024;
-  options.ground.method = data::GroundRemoval::kLabels;
+  InferenceOptions options = patch_options();
   double zero = 0.0, network = 0.0;
   const int scenes = 3;
   for (int s = 0; s < scenes; ++s) {
-    const core::FramePair pair = sim::make_scene(spec, "test", s);
+    const core::FramePair pair = unseen_scene(s);
     ASSERT_TRUE(pair.flow);
     zero += non_ground_epe(pair, core::Points::Zero(pair.pos1.rows(), 3)) / scenes;
     network += non_ground_epe(pair, predict_flow(model, pair, options).flow) / scenes;

@@ -41,4 +41,10 @@ struct SelfSupervisedLoss {
 SelfSupervisedLoss self_supervised_loss(const FlowFunction& flow, const at::Tensor& pos1, const at::Tensor& pos2,
                                         const SelfSupervisedLossOptions& options = {});
 
+/// The features of the frame a FlowFunction call of self_supervised_loss flows onto: `features2` when `to` is
+/// pos2 (the forward pass), else `features1` (the reverse pass onto X, whose moved points keep frame 1's
+/// features). Undefined features (zeros) stay undefined.
+const at::Tensor& target_features(const at::Tensor& to, const at::Tensor& pos2, const at::Tensor& features1,
+                                  const at::Tensor& features2);
+
 }  // namespace sceneflow::losses
