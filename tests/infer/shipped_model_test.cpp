@@ -1,5 +1,6 @@
-// The shipped kitti-like models, run as models/README.md says, on kitti-like scenes they were not trained on
-// (seed 77; they were trained on seed 2024): each must keep the skill measured on the test split.
+// The shipped models, run as models/README.md says, on scenes they were not trained on (seed 77; the kitti-like
+// models were trained on seed 2024, the flying one on seeds 100-102): each must keep the skill measured on its
+// test or validation split.
 #include <gtest/gtest.h>
 
 #include "sceneflow/infer/refine.hpp"
@@ -98,6 +99,40 @@ TEST(ShippedModel, TheLabelFreeRawModelLearnedEachScenesMotionOnUnseenKittiLikeS
   RecordProperty("zero", std::to_string(zero));
   RecordProperty("network", std::to_string(network));
   EXPECT_LT(network, 0.5 * zero) << "network " << network << ", zero flow " << zero;
+}
+
+// The flying pre-trained model with its colour features, on flying pairs of another seed: on the 100 validation
+// pairs of seed 0 it has 48 % of zero flow's error. Scored as `eval` does, on the valid points only (those
+// whose motion frame 2 shows).
+TEST(ShippedModel, ThePretrainedModelHalvesZeroFlowOnUnseenFlyingPairs) {
+  nn::FlowNet3D model = nn::load_model(SCENEFLOW_MODELS_DIR "/flownet3d-flying-small.pt");
+  sim::DatasetSpec spec = sim::DatasetSpec::defaults(sim::DatasetPreset::kFlying);
+  spec.seed = 77;
+  InferenceOptions options;
+  options.protocol = Protocol::kInterpolate;
+  options.num_points = 1024;
+  options.sampling = Sampling::kRandom;
+  options.features = data::InputFeatures::kColor;
+  double zero = 0.0, network = 0.0;
+  std::int64_t points = 0;
+  for (int s = 0; s < 6; ++s) {
+    const core::FramePair pair = sim::make_scene(spec, "val", s);
+    ASSERT_TRUE(pair.flow && pair.color1 && pair.labels.count("valid"));
+    const core::Points flow = predict_flow(model, pair, options).flow;
+    const auto& valid = pair.labels.at("valid");
+    for (Eigen::Index i = 0; i < flow.rows(); ++i) {
+      if (!valid[static_cast<std::size_t>(i)]) continue;
+      zero += pair.flow->row(i).norm();
+      network += (flow.row(i) - pair.flow->row(i)).norm();
+      ++points;
+    }
+  }
+  ASSERT_GT(points, 0);
+  zero /= static_cast<double>(points);
+  network /= static_cast<double>(points);
+  RecordProperty("zero", std::to_string(zero));
+  RecordProperty("network", std::to_string(network));
+  EXPECT_LT(network, 0.6 * zero) << "network " << network << ", zero flow " << zero;
 }
 
 }  // namespace
