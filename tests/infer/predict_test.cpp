@@ -213,7 +213,10 @@ TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRes
     flow = out.flow[0];
     gate = at::sigmoid(out.gate_logit[0]);
   }
-  const double threshold = gate.median().item<double>();
+  // Halfway between the two middle gates, so that no point lies at the threshold, where the last bits of a
+  // differently ordered sum could put it on either side.
+  const at::Tensor sorted = std::get<0>(gate.flatten().sort());
+  const double threshold = 0.5 * (sorted[63].item<double>() + sorted[64].item<double>());
   options.gate_threshold = threshold;
   const FlowPrediction p = predict_flow(model, pair, options);
   int closed = 0;
