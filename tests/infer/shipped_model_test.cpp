@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/sim/dataset.hpp"
 
@@ -113,23 +114,18 @@ TEST(ShippedModel, ThePretrainedModelHalvesZeroFlowOnUnseenFlyingPairs) {
   options.num_points = 1024;
   options.sampling = Sampling::kRandom;
   options.features = data::InputFeatures::kColor;
-  double zero = 0.0, network = 0.0;
-  std::int64_t points = 0;
+  metrics::FlowErrorSums zero_sums, network_sums;
   for (int s = 0; s < 6; ++s) {
     const core::FramePair pair = sim::make_scene(spec, "val", s);
     ASSERT_TRUE(pair.flow && pair.color1 && pair.labels.count("valid"));
-    const core::Points flow = predict_flow(model, pair, options).flow;
     const auto& valid = pair.labels.at("valid");
-    for (Eigen::Index i = 0; i < flow.rows(); ++i) {
-      if (!valid[static_cast<std::size_t>(i)]) continue;
-      zero += pair.flow->row(i).norm();
-      network += (flow.row(i) - pair.flow->row(i)).norm();
-      ++points;
-    }
+    const std::vector<std::uint8_t> mask(valid.begin(), valid.end());
+    const core::Points flow = predict_flow(model, pair, options).flow;
+    zero_sums.add(metrics::flow_error_sums(core::Points::Zero(flow.rows(), 3), *pair.flow, &mask));
+    network_sums.add(metrics::flow_error_sums(flow, *pair.flow, &mask));
   }
-  ASSERT_GT(points, 0);
-  zero /= static_cast<double>(points);
-  network /= static_cast<double>(points);
+  ASSERT_GT(zero_sums.count, 0);
+  const double zero = zero_sums.epe(), network = network_sums.epe();
   RecordProperty("zero", std::to_string(zero));
   RecordProperty("network", std::to_string(network));
   EXPECT_LT(network, 0.6 * zero) << "network " << network << ", zero flow " << zero;
