@@ -180,6 +180,16 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
   cmd->add_option("--tto-batch", tto.batch_size, "Examples of the pair per step of --refine tto")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  registration::FlowMotionOptions& rigid = refine.rigid;
+  cmd->add_option("--rigid-surface-distance", rigid.surface_distance,
+                  "--refine rigid: a point takes the motion read off the flow where that motion brings it within this "
+                  "of frame 1 moved by the flow (m)...")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--rigid-flow-distance", rigid.flow_distance,
+                  "--refine rigid: ...and within this of where its own flow takes it (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--cluster-search", refine.clusters.search_radius,
                   "--refine clusters: also start each cluster's ICP from the frame-2 clusters of similar size within "
                   "this distance (m; 0: only from the estimate), for objects moving beyond ICP's reach")

@@ -71,7 +71,7 @@ struct Stage {
   eval::Predictor predictor;
 };
 
-// A scored method: a stage's prediction, optionally refined by the clusters step. Its time per pair is the
+// A scored method: a stage's prediction, optionally refined by the rigid and clusters steps. Its time per pair is the
 // stage's plus the refinement's, as if it had run alone.
 struct Method {
   std::string name;
@@ -189,6 +189,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
   for (const std::string& m : a.models) models.push_back({m, file_fingerprint(m)});
   const auto& c = a.refine_settings.clusters;
   const auto& t = a.refine_settings.tto;
+  const auto& r = a.refine_settings.rigid;
   return {{"files", files},
           {"methods", names},
           {"models", models},
@@ -214,7 +215,8 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"tto", {t.steps, t.lr, t.batch_size}},
             {"clusters",
              {c.search_radius, c.cluster_radius, c.min_cluster_points, c.icp_ratio,
-              registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint}}}}};
+              registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint}},
+            {"rigid", {r.surface_distance, r.flow_distance}}}}};
 }
 
 void run_eval(const EvalArgs& a, const GlobalOptions& global) {
@@ -302,9 +304,10 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
         refine.method = infer::parse_refinement(r, "--refine");
         refine.tto = a.refine_settings.tto;
         refine.clusters = a.refine_settings.clusters;
+        refine.rigid = a.refine_settings.rigid;
         const std::string name = m.name + " [refine " + r + "]";
         const std::optional<infer::RefineOptions> clusters =
-            infer::uses_clusters(refine.method) ? std::optional<infer::RefineOptions>(refine) : std::nullopt;
+            infer::refines_flow(refine.method) ? std::optional<infer::RefineOptions>(refine) : std::nullopt;
         if (!infer::uses_test_time(refine.method)) {
           refined.push_back({refine.method == infer::Refinement::kNone ? m.name : name, m.kind, m.stage, clusters});
           continue;
@@ -466,12 +469,15 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"none", "icp", "poses"}));
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
-  cmd->add_option("--refine", a->refinements,
-                  "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
-                  "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "
-                  "the cluster into frame 2 where that explains it better), tto (models only: a copy of the network "
-                  "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters")
-      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}));
+  cmd->add_option(
+         "--refine", a->refinements,
+         "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
+         "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "
+         "the cluster into frame 2 where that explains it better), tto (models only: a copy of the network "
+         "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters, rigid (the rigid motion "
+         "most of the flow agrees on, fitted robustly, given to the points that agree with it; the clusters' "
+         "ego motion where there is no other), rigid+clusters")
+      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters", "rigid", "rigid+clusters"}));
   add_refinement_options(cmd, a->refine_settings);
   cmd->add_option(
          "--protocol", a->protocol,

@@ -273,6 +273,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   refine.method = infer::parse_refinement(a.refine, "--refine");
   refine.tto = a.refine_settings.tto;
   refine.clusters = a.refine_settings.clusters;
+  refine.rigid = a.refine_settings.rigid;
   const bool batch = a.inputs.size() == 1 && fs::is_directory(a.inputs[0]);
   if (!a.render.empty() && !batch && !ends_with(a.render, ".png")) {
     throw CLI::ValidationError("--render", "the picture must be a .png file, got '" + a.render + "'");
@@ -423,8 +424,10 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
                   "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "
                   "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "
                   "that explains it better); tto (a copy of the network fine-tuned on the pair by the paper's "
-                  "self-supervised losses, --tto-steps); tto+clusters (both)")
-      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters"}))
+                  "self-supervised losses, --tto-steps); tto+clusters (both); rigid (the rigid motion most of the "
+                  "flow agrees on, fitted robustly, given to the points that agree with it; the clusters' ego motion "
+                  "where there is no other); rigid+clusters (both)")
+      ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters", "rigid", "rigid+clusters"}))
       ->capture_default_str();
   add_refinement_options(cmd, a->refine_settings);
   add_log_options(cmd, a->format, a->scene);

@@ -2,6 +2,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
+#include "sceneflow/registration/flow_motion.hpp"
 
 namespace sceneflow::infer {
 
@@ -10,7 +11,10 @@ Refinement parse_refinement(const std::string& text, const std::string& key) {
   if (text == "clusters") return Refinement::kClusters;
   if (text == "tto") return Refinement::kTto;
   if (text == "tto+clusters") return Refinement::kTtoClusters;
-  throw core::ConfigError(key, "unknown refinement '" + text + "' (expected none, clusters, tto or tto+clusters)");
+  if (text == "rigid") return Refinement::kRigid;
+  if (text == "rigid+clusters") return Refinement::kRigidClusters;
+  throw core::ConfigError(
+      key, "unknown refinement '" + text + "' (expected none, clusters, tto, tto+clusters, rigid or rigid+clusters)");
 }
 
 std::string to_string(Refinement refinement) {
@@ -19,6 +23,10 @@ std::string to_string(Refinement refinement) {
     case Refinement::kClusters: return "clusters";
     case Refinement::kTto: return "tto";
     case Refinement::kTtoClusters: return "tto+clusters";
+    case Refinement::kRigid:
+      return "rigid";
+    case Refinement::kRigidClusters:
+      return "rigid+clusters";
   }
   return "none";
 }
@@ -28,8 +36,15 @@ bool uses_test_time(Refinement refinement) {
 }
 
 bool uses_clusters(Refinement refinement) {
-  return refinement == Refinement::kClusters || refinement == Refinement::kTtoClusters;
+  return refinement == Refinement::kClusters || refinement == Refinement::kTtoClusters ||
+         refinement == Refinement::kRigidClusters;
 }
+
+bool uses_rigid(Refinement refinement) {
+  return refinement == Refinement::kRigid || refinement == Refinement::kRigidClusters;
+}
+
+bool refines_flow(Refinement refinement) { return uses_rigid(refinement) || uses_clusters(refinement); }
 
 FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemovalOptions& ground,
                              const registration::EgoMotionOptions& ego) {
@@ -49,19 +64,52 @@ FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemo
   return p;
 }
 
+namespace {
+
+// The rigid step: the pipeline's ego motion, or without one the motion the flow of `rows` (those the network
+// spoke for, where it says) agrees on, given exactly to the points whose flow agrees with it, and to the rows the
+// network did not speak for (outside its range or field of view), which have no flow of their own to keep.
+void refine_rigid(const core::Points& pos1, const data::Indices& rows, FlowPrediction& prediction,
+                  const registration::FlowMotionOptions& options) {
+  data::Indices fit_rows, other_rows;
+  for (std::int64_t i : rows) {
+    const bool spoke = prediction.from_network.empty() || prediction.from_network[static_cast<std::size_t>(i)];
+    (spoke ? fit_rows : other_rows).push_back(i);
+  }
+  if (fit_rows.size() < 3) return;
+  const core::Points from = core::select_rows(pos1, fit_rows);
+  const core::Points flow = core::select_rows(prediction.flow, fit_rows);
+  const registration::FlowMotion fit = prediction.ego_motion
+                                           ? registration::agreement_with(from, flow, *prediction.ego_motion, options)
+                                           : registration::rigid_motion_of_flow(from, flow, options);
+  const core::Points rigid = registration::ego_flow(from, fit.motion);
+  for (std::size_t k = 0; k < fit_rows.size(); ++k) {
+    if (fit.agrees[k]) prediction.flow.row(fit_rows[k]) = rigid.row(static_cast<Eigen::Index>(k));
+  }
+  const core::Points other = registration::ego_flow(core::select_rows(pos1, other_rows), fit.motion);
+  for (std::size_t k = 0; k < other_rows.size(); ++k) {
+    prediction.flow.row(other_rows[k]) = other.row(static_cast<Eigen::Index>(k));
+  }
+  if (!prediction.ego_motion) prediction.ego_motion = fit.motion;
+}
+
+}  // namespace
+
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options) {
-  if (!uses_clusters(options.method)) return {};
+  if (!refines_flow(options.method)) return {};
   const auto n1 = static_cast<std::size_t>(pair.pos1.rows());
   if (prediction.flow.rows() != pair.pos1.rows() || prediction.predicted.size() != n1 ||
-      prediction.ground.size() != n1) {
+      prediction.ground.size() != n1 || (!prediction.from_network.empty() && prediction.from_network.size() != n1)) {
     throw core::Error("refinement: the prediction does not match the pair's frame 1");
   }
   data::Indices rows1;
   for (std::size_t i = 0; i < n1; ++i) {
     if (prediction.predicted[i] && !prediction.ground[i]) rows1.push_back(static_cast<std::int64_t>(i));
   }
+  if (uses_rigid(options.method)) refine_rigid(pair.pos1, rows1, prediction, options.rigid);
+  if (!uses_clusters(options.method)) return {};
   const data::Indices rows2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
   // Only a network's own flow says which clusters are still (min_estimated_motion); a flow made without one
   // (a baseline) informs no point, so every cluster is searched.

@@ -6,6 +6,7 @@ add_library(sceneflow_registration
   icp.cpp
   clusters.cpp
   ego_motion.cpp
+  flow_motion.cpp
 )
 add_library(sceneflow::registration ALIAS sceneflow_registration)
 sceneflow_target_defaults(sceneflow_registration)

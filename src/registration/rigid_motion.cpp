@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <algorithm>
 
 #include "sceneflow/core/error.hpp"
 
@@ -54,6 +55,41 @@ RigidMotion fit_rigid_motion(const core::Points& from, const core::Points& to) {
   motion.rotation = r.cast<float>();
   motion.translation = (mean_to - r * mean_from).cast<float>();
   return motion;
+}
+
+RobustFit fit_rigid_motion_robust(const core::Points& from, const core::Points& to, const RobustFitOptions& options) {
+  if (from.rows() != to.rows()) throw core::Error("rigid fit: point counts differ");
+  const Eigen::Index n = from.rows();
+  RobustFit fit;
+  fit.motion = fit_rigid_motion(from, to);
+  fit.inlier.assign(static_cast<std::size_t>(n), 1);
+  fit.inliers = n;
+  if (n < 3) return fit;
+  std::vector<float> residual(static_cast<std::size_t>(n));
+  std::vector<float> sorted;
+  std::vector<std::int64_t> rows;
+  for (int round = 0; round < options.max_rounds; ++round) {
+    const core::Points moved = fit.motion.apply(from);
+    for (Eigen::Index i = 0; i < n; ++i) residual[static_cast<std::size_t>(i)] = (moved.row(i) - to.row(i)).norm();
+    sorted = residual;
+    const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    const float threshold = std::clamp(options.median_factor * *mid, options.min_threshold, options.max_threshold);
+    rows.clear();
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const std::uint8_t in = residual[static_cast<std::size_t>(i)] <= threshold ? 1 : 0;
+      changed = changed || in != fit.inlier[static_cast<std::size_t>(i)];
+      fit.inlier[static_cast<std::size_t>(i)] = in;
+      if (in) rows.push_back(i);
+    }
+    fit.threshold = threshold;
+    fit.inliers = static_cast<std::int64_t>(rows.size());
+    if (rows.size() < 3) break;
+    if (!changed) break;
+    fit.motion = fit_rigid_motion(core::select_rows(from, rows), core::select_rows(to, rows));
+  }
+  return fit;
 }
 
 }  // namespace sceneflow::registration

@@ -438,6 +438,17 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const nlohmann::json t = nlohmann::json::parse(tto_in);
   ASSERT_EQ(t["methods"].size(), 3u);  // the model, the model refined, zero flow (tto refines networks only)
   EXPECT_EQ(t["methods"][1]["name"], dir + "/model.pt [refine tto+clusters]");
+  // The rigid step refines baselines too: zero flow agrees with the identity, so it stays zero flow.
+  const CliRun rigid =
+      run("eval " + dir + "/data --baseline zero --refine rigid --refine rigid+clusters --json " + dir + "/rigid.json");
+  ASSERT_EQ(rigid.code, 0) << rigid.output;
+  std::ifstream rigid_in(dir + "/rigid.json");
+  const nlohmann::json rigid_json = nlohmann::json::parse(rigid_in);
+  ASSERT_EQ(rigid_json["methods"].size(), 2u);
+  EXPECT_EQ(rigid_json["methods"][0]["name"], "zero flow [refine rigid]");
+  const CliRun bad_rigid = run("eval " + dir + "/data --baseline zero --refine rigid --rigid-surface-distance 0");
+  EXPECT_EQ(bad_rigid.code, 2) << bad_rigid.output;
+  EXPECT_NE(bad_rigid.output.find("--rigid-surface-distance"), std::string::npos) << bad_rigid.output;
   const CliRun nsfp = run("eval " + dir + "/data --baseline nsfp --nsfp-iterations 3");
   EXPECT_EQ(nsfp.code, 0) << nsfp.output;
   EXPECT_NE(nsfp.output.find("NSFP"), std::string::npos) << nsfp.output;

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "sceneflow/core/error.hpp"
 #include "support/rigid_motions.hpp"
 
 namespace sceneflow::infer {
@@ -48,6 +49,85 @@ TEST(RefinePrediction, OnlyTheNetworksOwnFlowDecidesWhichClustersStayStill) {
   EXPECT_EQ(stats.clusters, 2);
   EXPECT_EQ(stats.still_by_estimate, 1);
   EXPECT_LT(network.flow.topRows(400).cwiseAbs().maxCoeff(), 1e-6f);
+}
+
+// A still wall and floor and a post that moves, seen from a sensor that moves by `ego`; the flow estimate is the
+// truth plus 5 cm along the wall (where a network is least sure) and the post's own motion.
+struct StreetPair {
+  core::FramePair pair;
+  FlowPrediction estimate;
+  std::vector<std::uint8_t> post;
+};
+
+StreetPair street_pair(const registration::RigidMotion& ego) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-5.f, 5.f), h(0.f, 2.f), small(-0.3f, 0.3f);
+  StreetPair s;
+  const Eigen::Index n = 3000;
+  s.pair.pos1.resize(n, 3);
+  s.post.assign(static_cast<std::size_t>(n), 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    switch (i % 4) {
+      case 0:
+        s.pair.pos1.row(i) << u(rng), 5.f, h(rng);
+        break;
+      case 1:
+        s.pair.pos1.row(i) << -5.f, u(rng), h(rng);
+        break;
+      case 2:
+        s.pair.pos1.row(i) << u(rng), u(rng), -1.f;
+        break;
+      default:
+        s.pair.pos1.row(i) << 1.f + small(rng), -1.f + small(rng), h(rng);
+        s.post[static_cast<std::size_t>(i)] = 1;
+    }
+  }
+  s.pair.pos2 = ego.apply(s.pair.pos1);
+  s.estimate.flow = s.pair.pos2 - s.pair.pos1;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (s.post[static_cast<std::size_t>(i)]) s.estimate.flow.row(i) += Eigen::RowVector3f(0.8f, 0.4f, 0.f);
+    if (s.pair.pos1(i, 1) == 5.f) s.estimate.flow(i, 0) -= 0.05f;
+  }
+  s.estimate.predicted.assign(static_cast<std::size_t>(n), 1);
+  s.estimate.ground.assign(static_cast<std::size_t>(n), 0);
+  return s;
+}
+
+TEST(RefinePrediction, TheRigidStepGivesStillPointsTheMotionReadOffTheFlow) {
+  const registration::RigidMotion ego = test::yaw_motion(0.01f, {0.7f, 0.05f, 0.f});
+  StreetPair s = street_pair(ego);
+  const core::Points estimated = s.estimate.flow;
+  RefineOptions options;
+  options.method = Refinement::kRigid;
+  data::GroundRemovalOptions ground;
+  ground.method = data::GroundRemoval::kNone;
+  FlowPrediction p = s.estimate;
+  EXPECT_EQ(refine_prediction(s.pair, p, ground, options).clusters, 0);
+  ASSERT_TRUE(p.ego_motion.has_value());  // no stage gave one: the motion read off the flow is it now
+  const core::Points truth = registration::ego_flow(s.pair.pos1, ego);
+  for (Eigen::Index i = 0; i < p.flow.rows(); ++i) {
+    if (s.post[static_cast<std::size_t>(i)]) {
+      ASSERT_EQ((p.flow.row(i) - estimated.row(i)).norm(), 0.f) << i;  // it moves otherwise: left as estimated
+    } else {
+      ASSERT_LT((p.flow.row(i) - truth.row(i)).norm(), 0.02f) << i;  // the slide along the wall is gone
+    }
+  }
+
+  // With an ego motion from a stage, that motion is the one given, and it stays.
+  FlowPrediction staged = s.estimate;
+  staged.ego_motion = ego;
+  refine_prediction(s.pair, staged, ground, options);
+  EXPECT_EQ((staged.ego_motion->translation - ego.translation).norm(), 0.f);
+  for (Eigen::Index i = 0; i < p.flow.rows(); ++i) {
+    if (!s.post[static_cast<std::size_t>(i)]) {
+      ASSERT_LT((staged.flow.row(i) - truth.row(i)).norm(), 1e-5f) << i;
+    }
+  }
+
+  // A size mismatch is an error, not a silent skip.
+  FlowPrediction bad = s.estimate;
+  bad.from_network.assign(5, 1);
+  EXPECT_THROW(refine_prediction(s.pair, bad, ground, options), core::Error);
 }
 
 }  // namespace

@@ -92,6 +92,14 @@ TEST(TestTime, RefinementNamesAndBadOptions) {
   EXPECT_TRUE(uses_test_time(Refinement::kTtoClusters) && uses_clusters(Refinement::kTtoClusters));
   EXPECT_FALSE(uses_test_time(Refinement::kClusters));
   EXPECT_EQ(to_string(Refinement::kTtoClusters), "tto+clusters");
+  for (const char* name : {"none", "clusters", "tto", "tto+clusters", "rigid", "rigid+clusters"}) {
+    EXPECT_EQ(to_string(parse_refinement(name, "--refine")), name);
+  }
+  EXPECT_TRUE(uses_rigid(Refinement::kRigidClusters) && uses_clusters(Refinement::kRigidClusters));
+  EXPECT_FALSE(uses_test_time(Refinement::kRigidClusters) || uses_rigid(Refinement::kClusters));
+  EXPECT_TRUE(refines_flow(Refinement::kRigid) && refines_flow(Refinement::kTtoClusters));
+  EXPECT_FALSE(refines_flow(Refinement::kTto) || refines_flow(Refinement::kNone));
+  EXPECT_THROW(parse_refinement("rigid+tto", "--refine"), core::ConfigError);
   TestTimeOptions bad;
   bad.lr = -1;
   EXPECT_THROW(bad.validate(), core::ConfigError);

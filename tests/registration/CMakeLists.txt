@@ -3,4 +3,5 @@ sceneflow_add_test_suite(test_registration
     icp_test.cpp
     clusters_test.cpp
     ego_motion_test.cpp
+    flow_motion_test.cpp
   LIBS sceneflow::registration)

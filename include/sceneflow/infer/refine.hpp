@@ -2,7 +2,11 @@
 /// Per-pair refinement of a flow estimate: more time spent on the pair itself. `clusters`: the rigid-cluster
 /// refinement of registration/clusters.hpp on the non-ground points of both frames, after the network (or a
 /// baseline) has produced its flow. `tto`: the network fine-tuned on the pair by the paper's self-supervised
-/// losses before it predicts (test_time.hpp; networks only). `tto+clusters`: both, in that order.
+/// losses before it predicts (test_time.hpp; networks only). `tto+clusters`: both, in that order. `rigid`: the
+/// sensor's motion read off the flow itself (registration/flow_motion.hpp), given exactly to the points that agree
+/// with it; without an ego-motion stage it then serves the clusters step as the
+/// ego motion (`rigid+clusters`). It uses no frame-2 point: it denoises a flow under the prior that most of a
+/// driving scene is still.
 
 #include <string>
 
@@ -11,26 +15,34 @@
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/test_time.hpp"
 #include "sceneflow/registration/clusters.hpp"
+#include "sceneflow/registration/flow_motion.hpp"
 
 namespace sceneflow::infer {
 
-enum class Refinement { kNone, kClusters, kTto, kTtoClusters };
+enum class Refinement { kNone, kClusters, kTto, kTtoClusters, kRigid, kRigidClusters };
 
-/// "none", "clusters", "tto" or "tto+clusters"; anything else is a core::ConfigError naming `key` (the option or
-/// config key).
+/// "none", "clusters", "tto", "tto+clusters", "rigid" or "rigid+clusters"; anything else is a core::ConfigError naming
+/// `key` (the option or config key).
 Refinement parse_refinement(const std::string& text, const std::string& key);
 std::string to_string(Refinement refinement);
 /// Whether the refinement fine-tunes the network (so needs one), and whether it ends with the clusters.
 bool uses_test_time(Refinement refinement);
 bool uses_clusters(Refinement refinement);
+/// Whether it starts with the rigid step; refines_flow: whether it changes a flow once made (rigid or clusters).
+bool uses_rigid(Refinement refinement);
+bool refines_flow(Refinement refinement);
 
 struct RefineOptions {
   Refinement method = Refinement::kNone;
   registration::ClusterRefinementOptions clusters;
   TestTimeOptions tto;
+  registration::FlowMotionOptions rigid;
 };
 
-/// Refines `prediction` (of `pair`) in place by the clusters step of `options` (nothing for none and tto): the
+/// Refines `prediction` (of `pair`) in place by the rigid and clusters steps of `options` (nothing for none and
+/// tto). The rigid step takes prediction.ego_motion, or where there is none registration::rigid_motion_of_flow of
+/// the predicted non-ground points (those the network gave a flow itself, where it says), which then becomes
+/// prediction.ego_motion, and gives the points whose flow agrees with it that motion's flow. In the clusters step the
 /// predicted non-ground frame-1 points are refined against the
 /// non-ground frame-2 points, ground removed by `ground` as for the prediction; ground points and points
 /// without a prediction keep their flow. The points the network gave a flow itself (prediction.from_network) are
