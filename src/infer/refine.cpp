@@ -68,10 +68,11 @@ namespace {
 
 // The rigid step: the pipeline's ego motion, or without one the motion the flow of `rows` (those the network
 // spoke for, where it says) agrees on, given exactly to the points whose flow agrees with it, and to the rows the
-// network did not speak for (outside its range or field of view), which have no flow of their own to keep.
-void refine_rigid(const core::Points& pos1, const data::Indices& rows, FlowPrediction& prediction,
-                  const registration::FlowMotionOptions& options) {
-  data::Indices fit_rows, other_rows;
+// network did not speak for (outside its range or field of view) and the ground rows, which have no flow of their
+// own to keep (the ground rule's fit to the same flow is superseded).
+void refine_rigid(const core::Points& pos1, const data::Indices& rows, const data::Indices& ground_rows,
+                  FlowPrediction& prediction, const registration::FlowMotionOptions& options) {
+  data::Indices fit_rows, other_rows = ground_rows;
   for (std::int64_t i : rows) {
     const bool spoke = prediction.from_network.empty() || prediction.from_network[static_cast<std::size_t>(i)];
     (spoke ? fit_rows : other_rows).push_back(i);
@@ -108,7 +109,13 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
   for (std::size_t i = 0; i < n1; ++i) {
     if (prediction.predicted[i] && !prediction.ground[i]) rows1.push_back(static_cast<std::int64_t>(i));
   }
-  if (uses_rigid(options.method)) refine_rigid(pair.pos1, rows1, prediction, options.rigid);
+  if (uses_rigid(options.method)) {
+    data::Indices ground_rows;
+    for (std::size_t i = 0; i < n1; ++i) {
+      if (prediction.predicted[i] && prediction.ground[i]) ground_rows.push_back(static_cast<std::int64_t>(i));
+    }
+    refine_rigid(pair.pos1, rows1, ground_rows, prediction, options.rigid);
+  }
   if (!uses_clusters(options.method)) return {};
   const data::Indices rows2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
   // Only a network's own flow says which clusters are still (min_estimated_motion); a flow made without one

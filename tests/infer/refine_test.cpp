@@ -102,10 +102,13 @@ TEST(RefinePrediction, TheRigidStepGivesStillPointsTheMotionReadOffTheFlow) {
   data::GroundRemovalOptions ground;
   ground.method = data::GroundRemoval::kNone;
   FlowPrediction p = s.estimate;
+  p.ground[0] = 1;  // a ground point: whatever flow the ground rule gave it, it gets the motion
+  p.flow.row(0).setZero();
   EXPECT_EQ(refine_prediction(s.pair, p, ground, options).clusters, 0);
   ASSERT_TRUE(p.ego_motion.has_value());  // no stage gave one: the motion read off the flow is it now
   const core::Points truth = registration::ego_flow(s.pair.pos1, ego);
-  for (Eigen::Index i = 0; i < p.flow.rows(); ++i) {
+  EXPECT_LT((p.flow.row(0) - truth.row(0)).norm(), 0.02f);
+  for (Eigen::Index i = 1; i < p.flow.rows(); ++i) {
     if (s.post[static_cast<std::size_t>(i)]) {
       ASSERT_EQ((p.flow.row(i) - estimated.row(i)).norm(), 0.f) << i;  // it moves otherwise: left as estimated
     } else {

@@ -40,14 +40,17 @@ struct RefineOptions {
 };
 
 /// Refines `prediction` (of `pair`) in place by the rigid and clusters steps of `options` (nothing for none and
-/// tto). The rigid step takes prediction.ego_motion, or where there is none registration::rigid_motion_of_flow of
-/// the predicted non-ground points (those the network gave a flow itself, where it says), which then becomes
-/// prediction.ego_motion, and gives the points whose flow agrees with it that motion's flow. In the clusters step the
-/// predicted non-ground frame-1 points are refined against the
-/// non-ground frame-2 points, ground removed by `ground` as for the prediction; ground points and points
-/// without a prediction keep their flow. The points the network gave a flow itself (prediction.from_network) are
-/// the ones the clusters' min_estimated_motion listens to. Returns what the clusters refinement did (zeros for
-/// none).
+/// tto).
+/// - The rigid step takes prediction.ego_motion, or where there is none registration::rigid_motion_of_flow of the
+///   predicted non-ground points (those the network gave a flow itself, where it says), which then becomes
+///   prediction.ego_motion. It gives that motion's flow to the points whose flow agrees with it, to the predicted
+///   points the network did not give a flow itself and to the ground points (whatever the ground rule gave them).
+/// - In the clusters step the predicted non-ground frame-1 points are refined against the non-ground frame-2
+///   points, ground removed by `ground` as for the prediction; ground points and points without a prediction keep
+///   their flow. The points the network gave a flow itself (prediction.from_network) are the ones the clusters'
+///   min_estimated_motion listens to.
+/// Returns what the clusters refinement did (zeros without it). Throws core::Error when the prediction does not
+/// match the pair's frame 1.
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
                                                        const RefineOptions& options);
