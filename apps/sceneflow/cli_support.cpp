@@ -1,13 +1,15 @@
 #include "cli_support.hpp"
 
-#include "sceneflow/nn/allocator.hpp"
-
 #include <ATen/Parallel.h>
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
+
+#include "sceneflow/nn/allocator.hpp"
 
 namespace sceneflow::cli {
 
@@ -169,6 +171,21 @@ void add_ground_options(CLI::App* cmd, std::string& ground, float& height_thresh
       ->capture_default_str();
   cmd->add_option("--height-threshold", height_threshold, "Ground height (m, sensor frame) for --ground height")
       ->capture_default_str();
+}
+
+void reject_non_finite_numbers(CLI::App& app) {
+  const CLI::Validator finite(
+      [](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (end != text.c_str() && !std::isfinite(value)) return "Value " + text + " is not a finite number";
+        return {};
+      },
+      "", "FINITE");
+  for (CLI::Option* option : app.get_options()) {
+    if (option->get_type_name().rfind("FLOAT", 0) == 0) option->check(finite);
+  }
+  for (CLI::App* sub : app.get_subcommands({})) reject_non_finite_numbers(*sub);
 }
 
 void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {

@@ -27,6 +27,10 @@ struct GlobalOptions {
 /// that its own pool does not compete with LibTorch's.
 void configure_threads(const GlobalOptions& options);
 
+/// Adds to every floating-point option of `app` and its subcommands (all levels) a check that rejects NaN and
+/// infinities, which the range checks let through; call it once every option is added.
+void reject_non_finite_numbers(CLI::App& app);
+
 /// Checks --device and returns it in canonical form; throws CLI::ValidationError.
 std::string checked_device(const GlobalOptions& options);
 

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   cli::add_train_command(app, global);
   cli::add_eval_command(app, global);
   cli::add_curves_command(app, global);
+  cli::reject_non_finite_numbers(app);
 
   try {
     app.parse(argc, argv);

@@ -95,6 +95,17 @@ TEST(Cli, UsageErrorsExitTwoWithOneLine) {
   const CliRun bad_threads = run("--threads -3 info x");
   EXPECT_EQ(bad_threads.code, 2);
   EXPECT_NE(bad_threads.output.find("--threads"), std::string::npos);
+  // NaN and infinities pass a range check; every floating-point option refuses them by name.
+  const std::string dir = temp_dir("non-finite");
+  for (const std::string option :
+       {"--cluster-radius nan", "--rigid-flow-distance inf", "--moving-threshold -inf", "--height-threshold nan"}) {
+    const CliRun r = run("eval " + dir + " --baseline zero " + option);
+    EXPECT_EQ(r.code, 2) << option << ": " << r.output;
+    EXPECT_NE(r.output.find(option.substr(0, option.find(' ')) + ": Value"), std::string::npos) << r.output;
+  }
+  const CliRun infer = run("infer " + dir + " --max-range nan");
+  EXPECT_EQ(infer.code, 2) << infer.output;
+  EXPECT_NE(infer.output.find("--max-range"), std::string::npos) << infer.output;
 }
 
 TEST(Cli, MissingFileIsARuntimeErrorNamingThePath) {
