@@ -1,5 +1,6 @@
 #include "sceneflow/registration/flow_motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "sceneflow/core/error.hpp"
@@ -16,11 +17,22 @@ FlowMotion rigid_motion_of_flow(const core::Points& pos1, const core::Points& fl
   out.agrees.assign(static_cast<std::size_t>(pos1.rows()), 1);
   out.agreeing = pos1.rows();
   if (pos1.rows() < 3) return out;
+  // A flow that one rigid motion explains to the millimetre for most points needs no registration, which onto
+  // voxel centroids is not exact.
+  std::vector<float> residual(static_cast<std::size_t>(pos1.rows()));
+  const core::Points start_moved = start.motion.apply(pos1);
+  for (Eigen::Index i = 0; i < pos1.rows(); ++i) {
+    residual[static_cast<std::size_t>(i)] = (start_moved.row(i) - moved.row(i)).norm();
+  }
+  const auto mid = residual.begin() + static_cast<std::ptrdiff_t>(residual.size() / 2);
+  std::nth_element(residual.begin(), mid, residual.end());
+  if (*mid <= options.rigid_tolerance) return agreement_with(pos1, flow, start.motion, options);
   // ICP from the identity of frame 1 already moved by the start: the overload that registers one point per voxel.
-  const RigidMotion rest = icp_rigid_motion(start.motion.apply(pos1), moved, options.icp);
-  out.motion.rotation = rest.rotation * start.motion.rotation;
-  out.motion.translation = rest.rotation * start.motion.translation + rest.translation;
-  return agreement_with(pos1, flow, out.motion, options);
+  const RigidMotion rest = icp_rigid_motion(start_moved, moved, options.icp);
+  RigidMotion registered;
+  registered.rotation = rest.rotation * start.motion.rotation;
+  registered.translation = rest.rotation * start.motion.translation + rest.translation;
+  return agreement_with(pos1, flow, registered, options);
 }
 
 FlowMotion agreement_with(const core::Points& pos1, const core::Points& flow, const RigidMotion& motion,

@@ -113,6 +113,14 @@ TEST(FlowMotion, ReadsTheSensorsMotionOffAFlowThatSlidesAlongSurfaces) {
   EXPECT_EQ(got.agreeing, post_agreeing + still_agreeing);
 }
 
+TEST(FlowMotion, AFlowThatIsRigidAlreadyKeepsItsMotionExactly) {
+  const core::Points p = street(3000, 4);
+  const RigidMotion truth = yaw_motion(0.02f, {0.6f, 0.3f, 0.01f});
+  const FlowMotion got = rigid_motion_of_flow(p, truth.apply(p) - p);
+  EXPECT_LT(max_error(got.motion, truth, p), 1e-4);
+  EXPECT_EQ(got.agreeing, 3000);
+}
+
 TEST(FlowMotion, AgreementWithAGivenMotion) {
   std::vector<std::uint8_t> box;
   const core::Points p = street(3000, 3, &box);

@@ -28,6 +28,9 @@ struct FlowMotionOptions {
   /// nearest moved point) and within flow_distance of where its own flow takes it (m).
   float surface_distance = 0.2f;
   float flow_distance = 1.0f;
+  /// A flow that `start` explains to within this (m) for at least half of the points is rigid already: its motion
+  /// is taken as it is, without the registration (which, onto voxel centroids, is not exact).
+  float rigid_tolerance = 1e-3f;
 };
 
 struct FlowMotion {
