@@ -306,10 +306,10 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
         refine.clusters = a.refine_settings.clusters;
         refine.rigid = a.refine_settings.rigid;
         const std::string name = m.name + " [refine " + r + "]";
-        const std::optional<infer::RefineOptions> clusters =
+        const std::optional<infer::RefineOptions> after =
             infer::refines_flow(refine.method) ? std::optional<infer::RefineOptions>(refine) : std::nullopt;
         if (!infer::uses_test_time(refine.method)) {
-          refined.push_back({refine.method == infer::Refinement::kNone ? m.name : name, m.kind, m.stage, clusters});
+          refined.push_back({refine.method == infer::Refinement::kNone ? m.name : name, m.kind, m.stage, after});
           continue;
         }
         const auto variant =
@@ -322,7 +322,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
               }});
           tto_stage[i] = stages.size() - 1;
         }
-        refined.push_back({name, m.kind, *tto_stage[i], clusters});
+        refined.push_back({name, m.kind, *tto_stage[i], after});
       }
     }
     methods = std::move(refined);
@@ -474,9 +474,9 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
          "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "
          "(one rigid motion per Euclidean cluster of the non-ground points: the fit to the flow, or ICP of "
          "the cluster into frame 2 where that explains it better), tto (models only: a copy of the network "
-         "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters, rigid (the rigid motion "
-         "most of the flow agrees on, fitted robustly, given to the points that agree with it; the clusters' "
-         "ego motion where there is no other), rigid+clusters")
+         "fine-tuned on the pair by the paper's self-supervised losses), tto+clusters, rigid (the ego motion, or "
+         "without one the sensor's motion read off the flow by registering frame 1 onto frame 1 moved by it, "
+         "given to the points whose flow agrees; then the clusters' ego motion), rigid+clusters")
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters", "rigid", "rigid+clusters"}));
   add_refinement_options(cmd, a->refine_settings);
   cmd->add_option(

@@ -424,9 +424,9 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
                   "Per-pair refinement of the network's flow: none; clusters (one rigid motion per Euclidean "
                   "cluster of the non-ground points: the fit to the flow, or ICP of the cluster into frame 2 where "
                   "that explains it better); tto (a copy of the network fine-tuned on the pair by the paper's "
-                  "self-supervised losses, --tto-steps); tto+clusters (both); rigid (the rigid motion most of the "
-                  "flow agrees on, fitted robustly, given to the points that agree with it; the clusters' ego motion "
-                  "where there is no other); rigid+clusters (both)")
+                  "self-supervised losses, --tto-steps); tto+clusters (both); rigid (the ego motion, or without one "
+                  "the sensor's motion read off the flow by registering frame 1 onto frame 1 moved by it, given to "
+                  "the points whose flow agrees; then the clusters' ego motion); rigid+clusters (both)")
       ->check(CLI::IsMember({"none", "clusters", "tto", "tto+clusters", "rigid", "rigid+clusters"}))
       ->capture_default_str();
   add_refinement_options(cmd, a->refine_settings);

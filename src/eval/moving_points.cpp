@@ -24,21 +24,14 @@ std::optional<registration::RigidMotion> fitted_ego_motion(const core::FramePair
     if (!exclude || (*exclude)[i] == 0) fit.push_back(static_cast<std::int64_t>(i));
   }
   if (fit.size() < 3) return std::nullopt;
-  const core::Points moved = pair.pos1 + *pair.flow;
-  registration::RigidMotion ego;
-  std::vector<std::int64_t> inliers = fit;
-  // Most points are static in driving scenes, so refits on the inliers converge on the ego motion.
-  for (int round = 0; round < 3 && inliers.size() >= 3; ++round) {
-    ego = registration::fit_rigid_motion(core::select_rows(pair.pos1, inliers), core::select_rows(moved, inliers));
-    const core::Points ego_moved = ego.apply(pair.pos1);
-    std::vector<std::int64_t> next;
-    for (std::int64_t i : fit) {
-      if ((ego_moved.row(i) - moved.row(i)).norm() <= threshold) next.push_back(i);
-    }
-    if (next.size() < 3) break;
-    inliers = std::move(next);
-  }
-  return ego;
+  // Most points are static in driving scenes, so three fits, each on the last one's inliers, converge on the
+  // ego motion.
+  registration::RobustFitOptions trimmed;
+  trimmed.median_factor = 0.0f;
+  trimmed.min_threshold = trimmed.max_threshold = threshold;
+  trimmed.max_rounds = 2;
+  const core::Points from = core::select_rows(pair.pos1, fit);
+  return registration::fit_rigid_motion_robust(from, from + core::select_rows(*pair.flow, fit), trimmed).motion;
 }
 
 MovingMask moving_points(const core::FramePair& pair, float threshold, const std::vector<std::uint8_t>* exclude) {

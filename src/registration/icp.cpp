@@ -55,30 +55,6 @@ class TargetNormals {
   std::vector<std::int64_t> found_;
 };
 
-// The centroid of the points of each cubic voxel of side `size`, in the order of the voxels' first points.
-core::Points voxel_centroids(const core::Points& points, double size) {
-  std::map<std::array<std::int64_t, 3>, std::int64_t> slot;
-  std::vector<Eigen::Vector3d> sums;
-  std::vector<std::int64_t> counts;
-  for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    const std::array<std::int64_t, 3> key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
-                                             static_cast<std::int64_t>(std::floor(points(i, 1) / size)),
-                                             static_cast<std::int64_t>(std::floor(points(i, 2) / size))};
-    const auto [it, added] = slot.emplace(key, static_cast<std::int64_t>(sums.size()));
-    if (added) {
-      sums.emplace_back(Eigen::Vector3d::Zero());
-      counts.push_back(0);
-    }
-    sums[static_cast<std::size_t>(it->second)] += points.row(i).transpose().cast<double>();
-    ++counts[static_cast<std::size_t>(it->second)];
-  }
-  core::Points out(static_cast<Eigen::Index>(sums.size()), 3);
-  for (std::size_t k = 0; k < sums.size(); ++k) {
-    out.row(static_cast<Eigen::Index>(k)) = (sums[k] / static_cast<double>(counts[k])).transpose().cast<float>();
-  }
-  return out;
-}
-
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -135,6 +111,29 @@ RigidMotion plane_step(const core::Points& moved, const core::Points& target, co
 }
 
 }  // namespace
+
+core::Points voxel_centroids(const core::Points& points, double size) {
+  std::map<std::array<std::int64_t, 3>, std::int64_t> slot;
+  std::vector<Eigen::Vector3d> sums;
+  std::vector<std::int64_t> counts;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const std::array<std::int64_t, 3> key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
+                                             static_cast<std::int64_t>(std::floor(points(i, 1) / size)),
+                                             static_cast<std::int64_t>(std::floor(points(i, 2) / size))};
+    const auto [it, added] = slot.emplace(key, static_cast<std::int64_t>(sums.size()));
+    if (added) {
+      sums.emplace_back(Eigen::Vector3d::Zero());
+      counts.push_back(0);
+    }
+    sums[static_cast<std::size_t>(it->second)] += points.row(i).transpose().cast<double>();
+    ++counts[static_cast<std::size_t>(it->second)];
+  }
+  core::Points out(static_cast<Eigen::Index>(sums.size()), 3);
+  for (std::size_t k = 0; k < sums.size(); ++k) {
+    out.row(static_cast<Eigen::Index>(k)) = (sums[k] / static_cast<double>(counts[k])).transpose().cast<float>();
+  }
+  return out;
+}
 
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& o) {
   if (source.rows() == 0 || target.rows() == 0) return RigidMotion();

@@ -63,7 +63,6 @@ RobustFit fit_rigid_motion_robust(const core::Points& from, const core::Points& 
   RobustFit fit;
   fit.motion = fit_rigid_motion(from, to);
   fit.inlier.assign(static_cast<std::size_t>(n), 1);
-  fit.inliers = n;
   if (n < 3) return fit;
   std::vector<float> residual(static_cast<std::size_t>(n));
   std::vector<float> sorted;
@@ -71,10 +70,14 @@ RobustFit fit_rigid_motion_robust(const core::Points& from, const core::Points& 
   for (int round = 0; round < options.max_rounds; ++round) {
     const core::Points moved = fit.motion.apply(from);
     for (Eigen::Index i = 0; i < n; ++i) residual[static_cast<std::size_t>(i)] = (moved.row(i) - to.row(i)).norm();
-    sorted = residual;
-    const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
-    std::nth_element(sorted.begin(), mid, sorted.end());
-    const float threshold = std::clamp(options.median_factor * *mid, options.min_threshold, options.max_threshold);
+    float median = 0.0f;
+    if (options.median_factor > 0) {
+      sorted = residual;
+      const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+      std::nth_element(sorted.begin(), mid, sorted.end());
+      median = *mid;
+    }
+    const float threshold = std::clamp(options.median_factor * median, options.min_threshold, options.max_threshold);
     rows.clear();
     bool changed = false;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -83,10 +86,7 @@ RobustFit fit_rigid_motion_robust(const core::Points& from, const core::Points& 
       fit.inlier[static_cast<std::size_t>(i)] = in;
       if (in) rows.push_back(i);
     }
-    fit.threshold = threshold;
-    fit.inliers = static_cast<std::int64_t>(rows.size());
-    if (rows.size() < 3) break;
-    if (!changed) break;
+    if (rows.size() < 3 || !changed) break;
     fit.motion = fit_rigid_motion(core::select_rows(from, rows), core::select_rows(to, rows));
   }
   return fit;

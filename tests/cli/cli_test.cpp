@@ -453,10 +453,10 @@ TEST(Cli, EvalAndInferRefineByRigidClusters) {
   const CliRun rigid =
       run("eval " + dir + "/data --baseline zero --refine rigid --refine rigid+clusters --json " + dir + "/rigid.json");
   ASSERT_EQ(rigid.code, 0) << rigid.output;
-  std::ifstream rigid_in(dir + "/rigid.json");
-  const nlohmann::json rigid_json = nlohmann::json::parse(rigid_in);
-  ASSERT_EQ(rigid_json["methods"].size(), 2u);
-  EXPECT_EQ(rigid_json["methods"][0]["name"], "zero flow [refine rigid]");
+  const nlohmann::json rigid_json = nlohmann::json::parse(std::ifstream(dir + "/rigid.json"))["methods"];
+  ASSERT_EQ(rigid_json.size(), 2u);
+  EXPECT_EQ(rigid_json[0]["name"], "zero flow [refine rigid]");
+  EXPECT_NEAR(rigid_json[0]["all"]["per_point"]["epe"].get<double>(), 0.5, 1e-4);  // zero flow's, as above
   const CliRun bad_rigid = run("eval " + dir + "/data --baseline zero --refine rigid --rigid-surface-distance 0");
   EXPECT_EQ(bad_rigid.code, 2) << bad_rigid.output;
   EXPECT_NE(bad_rigid.output.find("--rigid-surface-distance"), std::string::npos) << bad_rigid.output;

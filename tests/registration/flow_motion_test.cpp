@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "sceneflow/core/error.hpp"
@@ -58,6 +59,8 @@ core::Points estimated_flow(const core::Points& p, const RigidMotion& truth, con
   return flow;
 }
 
+std::int64_t count_of(const std::vector<std::uint8_t>& mask) { return std::count(mask.begin(), mask.end(), 1); }
+
 double max_error(const RigidMotion& got, const RigidMotion& truth, const core::Points& p) {
   return (got.apply(p) - truth.apply(p)).rowwise().norm().maxCoeff();
 }
@@ -74,7 +77,7 @@ TEST(RobustRigidFit, LeavesOutTheMinorityThatMovesOtherwise) {
   EXPECT_GT(max_error(fit_rigid_motion(from, to), truth, from), 0.2);  // the plain fit is pulled away
   const RobustFit fit = fit_rigid_motion_robust(from, to);
   EXPECT_LT(max_error(fit.motion, truth, from), 1e-3);
-  EXPECT_EQ(fit.inliers, 1500);
+  EXPECT_EQ(count_of(fit.inlier), 1500);
   for (std::size_t i = 0; i < outlier.size(); ++i) ASSERT_EQ(fit.inlier[i], outlier[i] ? 0 : 1) << i;
 }
 
@@ -84,7 +87,7 @@ TEST(RobustRigidFit, FewPointsAndBadSizes) {
   to = from.rowwise() + Eigen::RowVector3f(0.5f, 0.f, 0.f);
   const RobustFit fit = fit_rigid_motion_robust(from, to);
   EXPECT_NEAR(fit.motion.translation.x(), 0.5f, 1e-6f);
-  EXPECT_EQ(fit.inliers, 2);
+  EXPECT_EQ(count_of(fit.inlier), 2);
   EXPECT_THROW(fit_rigid_motion_robust(from, core::Points(3, 3)), core::Error);
 }
 
@@ -110,7 +113,6 @@ TEST(FlowMotion, ReadsTheSensorsMotionOffAFlowThatSlidesAlongSurfaces) {
   }
   EXPECT_EQ(post_agreeing, 0);
   EXPECT_GT(still_agreeing, still * 99 / 100);
-  EXPECT_EQ(got.agreeing, post_agreeing + still_agreeing);
 }
 
 TEST(FlowMotion, AFlowThatIsRigidAlreadyKeepsItsMotionExactly) {
@@ -118,7 +120,7 @@ TEST(FlowMotion, AFlowThatIsRigidAlreadyKeepsItsMotionExactly) {
   const RigidMotion truth = yaw_motion(0.02f, {0.6f, 0.3f, 0.01f});
   const FlowMotion got = rigid_motion_of_flow(p, truth.apply(p) - p);
   EXPECT_LT(max_error(got.motion, truth, p), 1e-4);
-  EXPECT_EQ(got.agreeing, 3000);
+  EXPECT_EQ(count_of(got.agrees), 3000);
 }
 
 TEST(FlowMotion, AgreementWithAGivenMotion) {
@@ -140,7 +142,7 @@ TEST(FlowMotion, AgreementWithAGivenMotion) {
   }
   EXPECT_GT(still_agreeing, still * 97 / 100);
   // Far from any motion the flow carries: nothing agrees.
-  EXPECT_EQ(agreement_with(p, flow, yaw_motion(0.f, {3.f, 0.f, 0.f})).agreeing, 0);
+  EXPECT_EQ(count_of(agreement_with(p, flow, yaw_motion(0.f, {3.f, 0.f, 0.f})).agrees), 0);
   EXPECT_THROW(rigid_motion_of_flow(p, core::Points(3, 3)), core::Error);
   EXPECT_THROW(agreement_with(p, core::Points(3, 3), truth), core::Error);
 }

@@ -36,7 +36,6 @@ struct FlowMotionOptions {
 struct FlowMotion {
   RigidMotion motion;
   std::vector<std::uint8_t> agrees;  ///< [N] 1 where the point's flow agrees with the motion
-  std::int64_t agreeing = 0;
 };
 
 /// The rigid motion T that the flow `flow` [N,3] of `pos1` [N,3] carries for most points, and which points agree

@@ -51,6 +51,10 @@ struct IcpOptions {
   double voxel_size = 0.0;
 };
 
+/// The centroid of the points of each cubic voxel of side `size` (m), in the order of the voxels' first points:
+/// what IcpOptions::voxel_size registers.
+core::Points voxel_centroids(const core::Points& points, double size);
+
 /// Rigid motion T with T·source ≈ target, from the identity: nearest target point of each moved source
 /// point (kd-tree), pairs within the limit, a fit of source onto the matched target points under
 /// `options.metric`, repeated. source [N,3], target [M,3]; returns the identity when either is empty or fewer

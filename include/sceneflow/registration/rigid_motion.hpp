@@ -31,7 +31,7 @@ RigidMotion fit_rigid_motion(const core::Points& from, const core::Points& to);
 
 /// How fit_rigid_motion_robust tells the rigid majority from the rest.
 struct RobustFitOptions {
-  float median_factor = 3.0f;  ///< inliers lie within this multiple of the median residual...
+  float median_factor = 3.0f;  ///< inliers lie within this multiple of the median residual (0: min_threshold)...
   float min_threshold = 0.1f;  ///< ...but never closer than this (m)...
   float max_threshold = 1.0f;  ///< ...nor farther than this (m)
   int max_rounds = 20;         ///< refits at most; it stops earlier once the inliers no longer change
@@ -40,8 +40,6 @@ struct RobustFitOptions {
 struct RobustFit {
   RigidMotion motion;
   std::vector<std::uint8_t> inlier;  ///< [N] 1 for the points the final motion was fitted to
-  float threshold = 0.0f;            ///< the final inlier distance (m)
-  std::int64_t inliers = 0;
 };
 
 /// The rigid motion most of the points share: `to` ≈ R·`from` + t for the majority, the rest (points that move
