@@ -57,7 +57,60 @@ struct EvalArgs {
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::int64_t limit = 0;
+  std::string format;  // --format: read the dataset as a driving log of this layout
+  std::string scene;
+  std::int64_t stride = 1;
+  bool label_free = false;
+  bool cycle = false;
+  float cap = 1.0f;
 };
+
+// The pairs eval scores: the pair files of a dataset folder, or the consecutive sweeps of driving logs (every
+// --stride-th pair), cut to --limit.
+struct PairSource {
+  std::vector<std::string> files;
+  std::vector<NamedLog> logs;
+  std::vector<std::pair<std::size_t, std::int64_t>> log_pairs;  // (log, pair index)
+
+  std::size_t size() const { return logs.empty() ? files.size() : log_pairs.size(); }
+  core::FramePair read(std::size_t i, const io::ReadOptions& options) const {
+    if (logs.empty()) return io::read_pair(files[i], options);
+    return logs[log_pairs[i].first].log.pair(log_pairs[i].second);
+  }
+  // The scene's name in tables: the pair file's name, or the log's first sweep of the pair.
+  std::string name(std::size_t i) const {
+    if (logs.empty()) return fs::path(files[i]).filename().string();
+    const NamedLog& l = logs[log_pairs[i].first];
+    const std::string sweep = l.log.sweeps()[static_cast<std::size_t>(log_pairs[i].second)].name;
+    return l.name.empty() ? sweep : l.name + "/" + sweep;
+  }
+  // What errors and the journal name it by.
+  std::string id(std::size_t i) const {
+    if (logs.empty()) return files[i];
+    return logs[log_pairs[i].first].log.sweeps()[static_cast<std::size_t>(log_pairs[i].second)].path;
+  }
+};
+
+PairSource open_pairs(const EvalArgs& a, const io::ReadOptions& read) {
+  PairSource source;
+  if (auto logs = open_logs(a.dataset, a.format, a.scene, read)) {
+    source.logs = std::move(*logs);
+    for (std::size_t l = 0; l < source.logs.size(); ++l) {
+      for (std::int64_t i = 0; i < source.logs[l].log.num_pairs(); i += a.stride) source.log_pairs.emplace_back(l, i);
+    }
+    if (a.limit > 0 && static_cast<std::int64_t>(source.log_pairs.size()) > a.limit) {
+      source.log_pairs.resize(static_cast<std::size_t>(a.limit));
+    }
+    return source;
+  }
+  if (!a.format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + a.dataset);
+  std::vector<std::string> files = eval::list_pair_files(a.dataset);
+  for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(a.stride)) source.files.push_back(files[i]);
+  if (a.limit > 0 && static_cast<std::int64_t>(source.files.size()) > a.limit) {
+    source.files.resize(static_cast<std::size_t>(a.limit));
+  }
+  return source;
+}
 
 // "run/model-last.pt": the run folder tells apart models of the same file name.
 std::string short_name(const std::string& path) {
@@ -113,6 +166,99 @@ void print_three_way(const std::vector<Method>& methods, const std::vector<eval:
   }
 }
 
+std::string value_or_dash(double v) { return std::isnan(v) ? "-" : fmt::format("{:.4f}", v); }
+
+// The 2024 Argoverse 2 challenge's bucketed normalized EPE per meta-class, and the per-class three-way split, of
+// every method whose pairs carry per-point classes; says so when none does.
+void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
+                    const eval::BucketedOptions& o) {
+  bool any = false;
+  for (const auto& r : results) any = any || r.bucketed_scenes > 0;
+  if (!any) {
+    fmt::print("bucketed normalized EPE: not computed, the pairs carry no per-point classes (av2_category or class)\n");
+    return;
+  }
+  const auto& classes = eval::kMetaClasses;
+  const auto label = [&](std::size_t i) {
+    return methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
+  };
+  fmt::print(
+      "bucketed normalized EPE (2024 Argoverse 2 challenge): |x|, |y| < {} m; speed buckets of {} m per 0.1 s up to "
+      "{} and one above; dynamic = mean over the buckets of (mean error / mean speed), static = EPE (m) below {} m "
+      "per 0.1 s; 'mean dyn' averages the four foreground classes\n",
+      o.range, o.bucket_width, o.max_speed, o.bucket_width);
+  fmt::print("{:<40} {:>9} |", "", "mean dyn");
+  for (std::size_t c = 1; c < classes.size(); ++c) fmt::print(" {:>14}", eval::to_string(classes[c]));
+  fmt::print(" | static:");
+  for (auto c : classes) fmt::print(" {:>14}", eval::to_string(c));
+  fmt::print("\n");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.bucketed_scenes == 0) continue;
+    fmt::print("{:<40} {:>9} |", label(i), value_or_dash(r.bucketed.mean_dynamic()));
+    for (std::size_t c = 1; c < classes.size(); ++c) {
+      fmt::print(" {:>14}", value_or_dash(r.bucketed.dynamic_normalized(classes[c])));
+    }
+    fmt::print(" |        ");
+    for (auto c : classes) fmt::print(" {:>14}", value_or_dash(r.bucketed.static_epe(c)));
+    fmt::print("\n");
+  }
+  fmt::print("per-class three-way EPE (m), dynamic at >= {} m per 0.1 s of own motion: dynamic / static\n",
+             o.dynamic_speed);
+  fmt::print("{:<40}", "");
+  for (auto c : classes) fmt::print(" {:>24}", eval::to_string(c));
+  fmt::print("\n");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.bucketed_scenes == 0) continue;
+    fmt::print("{:<40}", label(i));
+    for (auto c : classes) {
+      fmt::print(" {:>24}", fmt::format("{} / {}", value_or_dash(r.bucketed.three_way_epe(c, true)),
+                                        value_or_dash(r.bucketed.three_way_epe(c, false))));
+    }
+    fmt::print("\n");
+  }
+  const auto first = std::find_if(results.begin(), results.end(),
+                                  [](const eval::EvalResult& r) { return r.bucketed_scenes > 0; });
+  fmt::print("{:<40}", "points (dynamic) of the first");
+  for (auto c : classes) {
+    fmt::print(" {:>24}", fmt::format("{} ({})", first->bucketed.points(c), first->bucketed.dynamic_points(c)));
+  }
+  fmt::print("\n");
+}
+
+// The label-free measures (eval/label_free.hpp) of every method that has them, by range band.
+void print_label_free(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
+                      const std::vector<double>& seconds_per_pair, const eval::LabelFreeOptions& o) {
+  bool any = false, cycle = false;
+  for (const auto& r : results) {
+    any = any || r.label_free_scenes > 0;
+    cycle = cycle || !r.label_free.cycle.empty();
+  }
+  if (!any) return;
+  const auto& edges = o.range_edges;
+  const auto band = [&](std::size_t k) {
+    return k + 1 < edges.size() ? fmt::format("{}-{} m", edges[k], edges[k + 1]) : fmt::format(">= {} m", edges[k]);
+  };
+  fmt::print(
+      "label-free measures (m, each point capped at {} m): next = distance from frame 1 moved by the flow to frame "
+      "2's nearest non-ground point{}; by horizontal range\n",
+      o.cap, cycle ? "; cycle = distance back to the start after the flow and the backward flow" : "");
+  fmt::print("{:<48} {:>8}", "", "next");
+  for (std::size_t k = 0; k < edges.size(); ++k) fmt::print(" {:>10}", band(k));
+  if (cycle) fmt::print(" {:>8}", "cycle");
+  fmt::print(" {:>10} {:>8}\n", "points", "s/pair");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.label_free_scenes == 0) continue;
+    fmt::print("{:<48} {:>8}", methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name,
+               value_or_dash(r.label_free.next_sweep_total().mean()));
+    for (const eval::DistanceSums& b : r.label_free.next_sweep) fmt::print(" {:>10}", value_or_dash(b.mean()));
+    if (cycle) fmt::print(" {:>8}", value_or_dash(r.label_free.cycle_total().mean()));
+    fmt::print(" {:>10} {:>8.3f}\n", r.label_free.next_sweep_total().count, seconds_per_pair[i]);
+  }
+}
+
 // The moving points' EPE3D by how far their object moved beyond the ego motion (eval::kObjectMotionBinEdges).
 void print_by_object_motion(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results) {
   bool any = false;
@@ -137,14 +283,14 @@ void print_by_object_motion(const std::vector<Method>& methods, const std::vecto
   }
 }
 
-// "auto": the stored ground mask when the dataset has one (the paper's pre-processing), else none.
-data::GroundRemovalOptions ground_options(const EvalArgs& a, const std::string& first_file) {
+// "auto": the stored ground mask when the dataset has one (the paper's pre-processing), else RANSAC for a driving
+// log (real sweeps, where the ground would dominate every measure) and none for pair files.
+data::GroundRemovalOptions ground_options(const EvalArgs& a, const core::FramePair& first, bool log) {
   data::GroundRemovalOptions g;
   g.height_threshold = a.height_threshold;
   if (a.ground == "auto") {
-    const core::FramePair pair = io::read_pair(first_file);
-    const bool labeled = pair.labels.count("ground") > 0 && pair.labels2.count("ground") > 0;
-    g.method = labeled ? data::GroundRemoval::kLabels : data::GroundRemoval::kNone;
+    const bool labeled = first.labels.count("ground") > 0 && first.labels2.count("ground") > 0;
+    g.method = labeled ? data::GroundRemoval::kLabels : log ? data::GroundRemoval::kRansac : data::GroundRemoval::kNone;
   } else {
     g.method = data::parse_ground_removal(a.ground, "--ground");
   }
@@ -159,6 +305,20 @@ void print_row(const std::string& method, const std::string& subset, const eval:
              p.count, p.epe(), percent(p.acc_strict_rate()), percent(p.acc_relaxed_rate()), percent(p.outlier_rate()),
              s.scenes, s.scene_epe, percent(s.scene_acc_strict), percent(s.scene_acc_relaxed),
              percent(s.scene_outliers));
+}
+
+// The paper's metrics, per point and per scene, of every method: all points, and moving and static ones.
+void print_table(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results) {
+  fmt::print("{:<36} {:<7} {:>9}  {:>8} {:>9} {:>8} {:>8}   {:>6}  {:>8} {:>9} {:>8} {:>8}\n", "", "", "per point",
+             "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %", "scenes", "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    print_row(methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name, "all", r.all);
+    if (r.split_scenes > 0) {
+      print_row("", "moving", r.moving);
+      print_row("", "static", r.statics);
+    }
+  }
 }
 
 // The training split the mean-flow baseline averages: --mean-flow-from, else the dataset's sibling "train".
@@ -223,9 +383,13 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   if (a.models.empty() && a.baselines.empty()) {
     throw CLI::ValidationError("--model", "give a model (--model) and/or a baseline (--baseline zero|icp|...)");
   }
-  std::vector<std::string> files = eval::list_pair_files(a.dataset);
-  if (a.limit > 0 && static_cast<std::int64_t>(files.size()) > a.limit) files.resize(static_cast<std::size_t>(a.limit));
-  const data::GroundRemovalOptions ground = ground_options(a, files.front());
+  io::ReadOptions read;
+  read.drop_non_finite = a.drop_non_finite;
+  const PairSource source = open_pairs(a, read);
+  if (source.size() == 0) throw core::FileError(a.dataset, "holds no pair of sweeps to evaluate");
+  const data::GroundRemovalOptions ground = ground_options(a, source.read(0, read), !source.logs.empty());
+  std::vector<std::string> files;
+  for (std::size_t f = 0; f < source.size(); ++f) files.push_back(source.id(f));
   infer::InferenceOptions inference;
   inference.protocol = infer::parse_protocol(a.protocol, "--protocol");
   inference.num_points = a.num_points;
@@ -281,6 +445,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       add(fmt::format("mean flow of {}", short_name(from)), "mean-flow", eval::constant_flow_predictor(ground, mean));
     } else if (b == "nsfp") {
       add("NSFP", "nsfp", eval::nsfp_predictor(ground, a.nsfp));
+    } else if (b == "stored") {
+      add("stored estimate (est_flow)", "stored", eval::stored_flow_predictor(ground, "est_flow"));
     } else if (b == "oracle-translation") {
       add("oracle translation (labels)", "oracle-translation", eval::oracle_translation_predictor(ground));
     } else {
@@ -349,8 +515,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   if (!a.journal.empty()) journal.emplace(a.journal, journal_header(a, files, methods, ground, global));
   std::vector<std::vector<eval::SceneResult>> scenes(methods.size());
   std::vector<double> seconds(methods.size(), 0.0);
-  io::ReadOptions read;
-  read.drop_non_finite = options.drop_non_finite;
+  eval::LabelFreeOptions label_free;
+  label_free.cap = a.cap;
   ProgressDisplay progress(fmt::format("eval {} methods", methods.size()), global);
   for (std::size_t f = 0; f < files.size(); ++f) {
     eval::JournalRecord record;
@@ -358,10 +524,21 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       record = journal->records()[f];
     } else {
       record.file = files[f];
-      const core::FramePair pair = io::read_pair(files[f], read);
-      if (!pair.flow) throw core::FileError(files[f], "has no ground-truth flow to evaluate against");
-      const std::string scene = fs::path(files[f]).filename().string();
-      std::vector<std::optional<infer::FlowPrediction>> made(stages.size());
+      const core::FramePair pair = source.read(f, read);
+      const bool labeled = pair.flow.has_value();
+      const bool measure = a.label_free || a.cycle || !labeled;
+      const std::string scene = source.name(f);
+      // The label-free measures' target: frame 2's non-ground points, indexed once for every method; and the
+      // pair run backwards for the cycle.
+      data::Indices keep2;
+      std::optional<registration::PointIndex> next;
+      if (measure) {
+        keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
+        next.emplace(core::select_rows(pair.pos2, keep2));
+      }
+      const std::optional<core::FramePair> reversed =
+          a.cycle ? std::optional<core::FramePair>(eval::reversed_pair(pair)) : std::nullopt;
+      std::vector<std::optional<infer::FlowPrediction>> made(stages.size()), made_back(stages.size());
       std::vector<double> made_seconds(stages.size(), 0.0);
       for (std::size_t j = 0; j < methods.size(); ++j) {
         const Method& m = methods[j];
@@ -372,15 +549,32 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
             made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           }
           double spent = made_seconds[m.stage];
-          if (!m.refine) {
-            record.scenes.push_back(eval::evaluate_pair(pair, *made[m.stage], options, scene));
-          } else {
-            infer::FlowPrediction p = *made[m.stage];
+          infer::FlowPrediction p = *made[m.stage];
+          if (m.refine) {
             const auto start = std::chrono::steady_clock::now();
             infer::refine_prediction(pair, p, ground, *m.refine);
             spent += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-            record.scenes.push_back(eval::evaluate_pair(pair, p, options, scene));
           }
+          eval::SceneResult result;
+          if (labeled) {
+            result = eval::evaluate_pair(pair, p, options, scene);
+          } else {
+            result.name = scene;
+          }
+          if (measure) {
+            std::vector<std::uint8_t> scored(p.predicted.size());
+            for (std::size_t i = 0; i < scored.size(); ++i) scored[i] = p.predicted[i] && !p.ground[i];
+            std::optional<core::Points> backward;
+            if (reversed) {
+              if (!made_back[m.stage]) made_back[m.stage] = stages[m.stage].predictor(*reversed);
+              infer::FlowPrediction b = *made_back[m.stage];
+              if (m.refine) infer::refine_prediction(*reversed, b, ground, *m.refine);
+              backward = core::select_rows(b.flow, keep2);
+            }
+            result.label_free =
+                eval::label_free_sums(pair.pos1, p.flow, scored, *next, backward ? &*backward : nullptr, label_free);
+          }
+          record.scenes.push_back(std::move(result));
           record.seconds.push_back(spent);
         } catch (const core::FileError&) {
           throw;
@@ -411,18 +605,16 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
 
   fmt::print("{}: {} pairs, protocol {} (N = {}), ground {}, moving threshold {} m\n", a.dataset, files.size(),
              a.protocol, a.num_points, data::to_string(ground.method), a.moving_threshold);
-  fmt::print("{:<36} {:<7} {:>9}  {:>8} {:>9} {:>8} {:>8}   {:>6}  {:>8} {:>9} {:>8} {:>8}\n", "", "", "per point",
-             "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %", "scenes", "EPE3D m", "ACC.05 %", "ACC.1 %", "Out. %");
-  for (std::size_t i = 0; i < methods.size(); ++i) {
-    const eval::EvalResult& r = results[i];
-    const std::string name = methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
-    print_row(name, "all", r.all);
-    if (r.split_scenes > 0) {
-      print_row("", "moving", r.moving);
-      print_row("", "static", r.statics);
-    }
+  std::int64_t labeled_points = 0;
+  for (const auto& r : results) labeled_points += r.all.per_point.count;
+  if (labeled_points > 0) {
+    print_table(methods, results);
+    print_three_way(methods, results, seconds_per_pair, options.three_way);
+    print_bucketed(methods, results, options.bucketed);
+  } else {
+    fmt::print("no ground-truth flow: label-free measures only\n");
   }
-  print_three_way(methods, results, seconds_per_pair, options.three_way);
+  print_label_free(methods, results, seconds_per_pair, label_free);
   if (a.by_object_motion) print_by_object_motion(methods, results);
   if (a.per_scene) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
@@ -446,15 +638,19 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   auto* cmd = app.add_subcommand("eval", "Scene-flow metrics of models and baselines over a labeled dataset");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("dataset", a->dataset,
-                  "Folder of labeled .npz pair files (or a nuscenes-like split with ground_truth/ folders)")
+                  "Folder of .npz pair files (or a nuscenes-like split with ground_truth/ folders), or a driving log "
+                  "(Argoverse 2, nuScenes, KITTI, or a folder of sweeps with --format sweeps); pairs without ground "
+                  "truth get the label-free measures")
       ->required();
   cmd->add_option("--model,-m", a->models, "Model file to evaluate (repeatable)")->check(CLI::ExistingFile);
   cmd->add_option("--baseline", a->baselines,
                   "Baseline to include (repeatable): zero (zero flow), icp (rigid ICP), nsfp (Neural Scene Flow "
                   "Prior fitted to each pair), mean-flow (the training split's mean flow as a constant), "
                   "oracle-translation (each scene's own mean flow; uses labels), "
-                  "oracle-rigid (the rigid motion fitted to the static points' flow; uses labels)")
-      ->check(CLI::IsMember({"zero", "icp", "nsfp", "mean-flow", "oracle-translation", "oracle-rigid"}));
+                  "oracle-rigid (the rigid motion fitted to the static points' flow; uses labels), stored (the "
+                  "estimate another method stored in the pair file: est_flow of the Argoverse 2 exports of "
+                  "ZeroFlow / ICP-Flow)")
+      ->check(CLI::IsMember({"zero", "icp", "nsfp", "mean-flow", "oracle-translation", "oracle-rigid", "stored"}));
   cmd->add_option("--nsfp-iterations", a->nsfp.max_iterations,
                   "Most Adam steps of --baseline nsfp per pair (it stops earlier once the loss has not improved "
                   "by 1e-4 for 100 steps)")
@@ -496,7 +692,8 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--ground", a->ground,
-                  "Ground removal: auto (the stored mask when there is one, else none), labels, height, ransac, none")
+                  "Ground removal: auto (the stored mask when there is one, else ransac for a driving log and none "
+                  "for pair files), labels, height, ransac, none")
       ->check(CLI::IsMember({"auto", "labels", "height", "ransac", "none"}))
       ->capture_default_str();
   cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")
@@ -518,6 +715,19 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                 "Also print the moving points' EPE3D by how far their object moved beyond the ego motion (the "
                 "--json file always has it)");
   cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);
+  cmd->add_option("--stride", a->stride, "Evaluate every K-th pair only (of a log or a folder of pair files)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  add_log_options(cmd, a->format, a->scene);
+  cmd->add_flag("--label-free", a->label_free,
+                "Also measure labeled pairs with the label-free measures (pairs without ground truth always are): "
+                "the distance from frame 1 moved by the flow to frame 2's nearest non-ground point, by range");
+  cmd->add_flag("--cycle", a->cycle,
+                "Also run every method backwards (frame 2 to frame 1) and report forward-backward cycle "
+                "consistency among the label-free measures (doubles the time)");
+  cmd->add_option("--label-free-cap", a->cap, "Cap of each point's label-free distance (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of random sampling (--sampling random)")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
   cmd->callback([a, &global] { run_eval(*a, global); });

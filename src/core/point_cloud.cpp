@@ -35,6 +35,7 @@ FramePair select_points(const FramePair& pair, const std::vector<std::int64_t>& 
   if (pair.color2) out.color2 = select_rows(*pair.color2, indices2);
   for (const auto& [name, values] : pair.labels) out.labels[name] = select_values(values, indices1);
   for (const auto& [name, values] : pair.labels2) out.labels2[name] = select_values(values, indices2);
+  for (const auto& [name, points] : pair.estimates) out.estimates[name] = select_rows(points, indices1);
   out.ego_motion = pair.ego_motion;
   out.dt = pair.dt;
   return out;

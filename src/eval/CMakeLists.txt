@@ -3,6 +3,9 @@ add_library(sceneflow_eval
   moving_points.cpp
   evaluate.cpp
   three_way.cpp
+  bucketed.cpp
+  categories.cpp
+  label_free.cpp
   journal.cpp
 )
 add_library(sceneflow::eval ALIAS sceneflow_eval)

@@ -93,6 +93,23 @@ Predictor refined_predictor(Predictor inner, data::GroundRemovalOptions ground, 
   };
 }
 
+Predictor stored_flow_predictor(data::GroundRemovalOptions ground, std::string name) {
+  return [ground, name](const core::FramePair& pair) {
+    const auto it = pair.estimates.find(name);
+    if (it == pair.estimates.end()) throw core::Error("the pair stores no flow estimate '" + name + "'");
+    infer::FlowPrediction p =
+        full_resolution(pair, data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels)));
+    for (Eigen::Index i = 0; i < pair.pos1.rows(); ++i) {
+      if (it->second.row(i).allFinite()) {
+        p.flow.row(i) = it->second.row(i);
+      } else {
+        p.predicted[static_cast<std::size_t>(i)] = 0;
+      }
+    }
+    return p;
+  };
+}
+
 Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow) {
   return [ground, flow](const core::FramePair& pair) {
     infer::FlowPrediction p =
@@ -183,6 +200,14 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
     j["three_way"] = three_way.to_json();
     j["three_way"]["scenes"] = three_way_scenes;
   }
+  if (bucketed_scenes > 0) {
+    j["bucketed"] = bucketed.to_json();
+    j["bucketed"]["scenes"] = bucketed_scenes;
+  }
+  if (label_free_scenes > 0) {
+    j["label_free"] = label_free.to_json(LabelFreeOptions{});
+    j["label_free"]["scenes"] = label_free_scenes;
+  }
   if (with_scenes) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& s : scenes) {
@@ -192,6 +217,7 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
                       {"moving", sums_to_json(s.moving)},
                       {"static", sums_to_json(s.statics)}});
       if (s.three_way) list.back()["three_way"] = s.three_way->to_json();
+      if (s.bucketed) list.back()["bucketed_mean_dynamic"] = s.bucketed->to_json()["mean_dynamic_normalized_epe"];
     }
     j["per_scene"] = list;
   }
@@ -244,6 +270,7 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
     }
   }
   scene.three_way = three_way_sums(pair, p.flow, scored, options.three_way);
+  scene.bucketed = bucketed_sums(pair, p.flow, scored, options.bucketed);
   return scene;
 }
 
@@ -264,6 +291,14 @@ EvalResult summarise(std::vector<SceneResult> scenes) {
     if (s.three_way) {
       ++r.three_way_scenes;
       r.three_way.add(*s.three_way);
+    }
+    if (s.bucketed) {
+      ++r.bucketed_scenes;
+      r.bucketed.add(*s.bucketed);
+    }
+    if (s.label_free) {
+      ++r.label_free_scenes;
+      r.label_free.add(*s.label_free);
     }
   }
   finish(r.all);

@@ -48,6 +48,58 @@ ThreeWaySums three_way_from(const nlohmann::json& j) {
   return s;
 }
 
+// The cells as [count, error sum, speed sum] per bucket, then the three-way pair, per meta-class.
+nlohmann::json bucketed_json(const BucketedSums& s) {
+  nlohmann::json classes = nlohmann::json::array();
+  for (std::size_t c = 0; c < kMetaClassCount; ++c) {
+    nlohmann::json cells = nlohmann::json::array();
+    for (const BucketCell& cell : s.cells[c]) cells.push_back({cell.count, cell.error_sum, cell.speed_sum});
+    for (const BucketCell& cell : s.three_way[c]) cells.push_back({cell.count, cell.error_sum, cell.speed_sum});
+    classes.push_back(cells);
+  }
+  return classes;
+}
+
+BucketCell cell_from(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 3) throw core::Error("a bucket is not [count, error sum, speed sum]");
+  BucketCell cell{j[0].get<std::int64_t>(), j[1].get<double>(), j[2].get<double>()};
+  if (cell.count < 0 || !(cell.error_sum >= 0) || !(cell.speed_sum >= 0)) {
+    throw core::Error("a bucket holds impossible sums");
+  }
+  return cell;
+}
+
+BucketedSums bucketed_from(const nlohmann::json& j, std::size_t buckets) {
+  if (!j.is_array() || j.size() != kMetaClassCount) throw core::Error("a bucketed sum does not have its classes");
+  BucketedSums s(buckets);
+  for (std::size_t c = 0; c < kMetaClassCount; ++c) {
+    if (!j[c].is_array() || j[c].size() != buckets + 2) {
+      throw core::Error("the speed buckets are not the ones this version scores");
+    }
+    for (std::size_t b = 0; b < buckets; ++b) s.cells[c][b] = cell_from(j[c][b]);
+    for (std::size_t d = 0; d < 2; ++d) s.three_way[c][d] = cell_from(j[c][buckets + d]);
+  }
+  return s;
+}
+
+nlohmann::json distances_json(const std::vector<DistanceSums>& bands) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const DistanceSums& b : bands) j.push_back({b.count, b.sum});
+  return j;
+}
+
+std::vector<DistanceSums> distances_from(const nlohmann::json& j) {
+  if (!j.is_array()) throw core::Error("label-free sums are not a list of bands");
+  std::vector<DistanceSums> bands;
+  for (const nlohmann::json& b : j) {
+    if (!b.is_array() || b.size() != 2) throw core::Error("a label-free band is not [count, sum]");
+    DistanceSums d{b[0].get<std::int64_t>(), b[1].get<double>()};
+    if (d.count < 0 || !(d.sum >= 0)) throw core::Error("a label-free band holds impossible sums");
+    bands.push_back(d);
+  }
+  return bands;
+}
+
 MotionSource motion_from(const std::string& name) {
   for (MotionSource m : {MotionSource::kNone, MotionSource::kLabels, MotionSource::kEgoResidual}) {
     if (to_string(m) == name) return m;
@@ -85,6 +137,10 @@ nlohmann::json scene_to_json(const SceneResult& scene) {
     for (const auto& b : scene.moving_by_motion) bins.push_back(sums_json(b));
     j["moving_by_motion"] = bins;
   }
+  if (scene.bucketed) j["bucketed"] = bucketed_json(*scene.bucketed);
+  if (scene.label_free) {
+    j["label_free"] = {distances_json(scene.label_free->next_sweep), distances_json(scene.label_free->cycle)};
+  }
   return j;
 }
 
@@ -107,6 +163,12 @@ SceneResult scene_from_json(const nlohmann::json& j) {
         throw core::Error("the moving points' motion bins are not the ones this version scores");
       }
       for (const nlohmann::json& b : bins) s.moving_by_motion.push_back(sums_from(b));
+    }
+    if (j.contains("bucketed")) s.bucketed = bucketed_from(j["bucketed"], BucketedOptions{}.edges().size());
+    if (j.contains("label_free")) {
+      const nlohmann::json& l = j["label_free"];
+      if (!l.is_array() || l.size() != 2) throw core::Error("a label-free record is not [next sweep, cycle]");
+      s.label_free = LabelFreeSums{distances_from(l[0]), distances_from(l[1])};
     }
     return s;
   } catch (const nlohmann::json::exception& e) {

@@ -56,4 +56,13 @@ MovingMask moving_points(const core::FramePair& pair, float threshold, const std
   return out;
 }
 
+std::optional<registration::RigidMotion> scoring_ego_motion(const core::FramePair& pair,
+                                                            const std::vector<std::uint8_t>& scored,
+                                                            float fit_threshold) {
+  if (pair.ego_motion) return registration::RigidMotion::from_matrix(*pair.ego_motion);
+  std::vector<std::uint8_t> exclude(scored.size());
+  for (std::size_t i = 0; i < scored.size(); ++i) exclude[i] = scored[i] ? 0 : 1;
+  return fitted_ego_motion(pair, fit_threshold, &exclude);
+}
+
 }  // namespace sceneflow::eval

@@ -87,14 +87,7 @@ std::optional<ThreeWayResult> three_way_sums(const core::FramePair& pair, const 
   const std::vector<std::uint8_t> foreground = foreground_points(pair);
   if (foreground.empty()) return std::nullopt;
 
-  std::optional<registration::RigidMotion> ego;
-  if (pair.ego_motion) {
-    ego = registration::RigidMotion::from_matrix(*pair.ego_motion);
-  } else {
-    std::vector<std::uint8_t> exclude(n);
-    for (std::size_t i = 0; i < n; ++i) exclude[i] = scored[i] ? 0 : 1;
-    ego = fitted_ego_motion(pair, options.fit_threshold, &exclude);
-  }
+  const std::optional<registration::RigidMotion> ego = scoring_ego_motion(pair, scored, options.fit_threshold);
   if (!ego) return std::nullopt;
   const core::Points ego_moved = ego->apply(pair.pos1);
   const core::Points& truth = *pair.flow;

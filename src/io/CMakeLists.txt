@@ -3,6 +3,7 @@
 set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/arrays.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/atomic_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/av2_flow_export.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/av2_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cloud_file.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/feather.cpp
@@ -22,6 +23,7 @@ set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/sweep_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/text_scanner.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/zip_reader.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/zstd_buffer.cpp
   CACHE INTERNAL "Sources of sceneflow_io")
 
 add_library(sceneflow_io ${SCENEFLOW_IO_SOURCES})

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "file_buffer.hpp"
+#include "zstd_buffer.hpp"
 #include "sceneflow/core/error.hpp"
 
 namespace sceneflow::io {
@@ -78,6 +79,7 @@ FileBuffer read_file_buffer(const std::string& path) {
     capacity = grown;
   }
   if (std::ferror(file.get())) throw core::FileError(path, "read failed: " + errno_text());
+  if (is_zstd_path(path)) return decompress_zstd(buffer, path);
   return buffer;
 }
 

@@ -10,6 +10,7 @@
 #include "sceneflow/io/pcd.hpp"
 #include "sceneflow/io/ply.hpp"
 #include "sceneflow/io/raw_sweeps.hpp"
+#include "zstd_buffer.hpp"
 
 namespace sceneflow::io {
 
@@ -27,8 +28,9 @@ std::string supported_list() {
   return text;
 }
 
+// The format of the name without a trailing ".zst": the readers inflate such files as they read them.
 CloudFormat format_of(const std::string& path) {
-  std::string lower = path;
+  std::string lower = detail::without_zstd_suffix(path);
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
   // ".pcd.bin" before ".bin": nuScenes sweeps end in both.
   if (ends_with(lower, ".pcd.bin")) return CloudFormat::kNuscenesBin;
@@ -41,7 +43,8 @@ CloudFormat format_of(const std::string& path) {
 }
 
 [[noreturn]] void throw_unknown(const std::string& path) {
-  throw core::FileError(path, "unknown point-cloud file extension (supported: " + supported_list() + ")");
+  throw core::FileError(path, "unknown point-cloud file extension (supported: " + supported_list() +
+                                  ", each also zstd-compressed with .zst appended)");
 }
 
 void require_float(const NpyArray& a, const std::string& path, const std::string& name) {
@@ -130,6 +133,7 @@ core::PointCloud read_cloud(const std::string& path, const ReadOptions& o) {
 void write_cloud(const std::string& path, const core::PointCloud& c) {
   const CloudFormat format = format_of(path);
   if (format == CloudFormat::kUnknown) throw_unknown(path);
+  if (detail::is_zstd_path(path)) throw core::FileError(path, "cannot write zstd-compressed clouds: drop the .zst");
   const auto n = static_cast<std::size_t>(c.size());
   for (const auto& [name, values] : c.fields) {
     if (values.size() != n) {

@@ -20,6 +20,7 @@
 #include "sceneflow/io/sequence.hpp"
 #include "sweep_log_detail.hpp"
 #include "text_scanner.hpp"
+#include "zstd_buffer.hpp"
 
 namespace sceneflow::io {
 
@@ -88,7 +89,7 @@ std::optional<LogFormat> detect_log_format(const std::string& directory) {
 
 namespace {
 
-// Regular files of `dir` whose name ends in `suffix`, sorted by name.
+// Regular files of `dir` whose name ends in `suffix`, or in `suffix` + ".zst", sorted by name.
 std::vector<fs::path> files_ending_in(const fs::path& dir, const std::string& suffix) {
   std::vector<fs::path> files;
   std::error_code ec;
@@ -96,7 +97,7 @@ std::vector<fs::path> files_ending_in(const fs::path& dir, const std::string& su
   if (ec) throw core::FileError(dir.string(), "cannot list the folder: " + ec.message());
   for (fs::directory_iterator end; it != end; it.increment(ec)) {
     if (ec) throw core::FileError(dir.string(), "cannot list the folder: " + ec.message());
-    const std::string name = it->path().filename().string();
+    const std::string name = detail::without_zstd_suffix(it->path().filename().string());
     if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
         detail::is_file(it->path())) {
       files.push_back(it->path());
@@ -107,7 +108,7 @@ std::vector<fs::path> files_ending_in(const fs::path& dir, const std::string& su
 }
 
 std::string stem_of(const fs::path& path, const std::string& suffix) {
-  const std::string name = path.filename().string();
+  const std::string name = detail::without_zstd_suffix(path.filename().string());
   return name.size() > suffix.size() ? name.substr(0, name.size() - suffix.size()) : name;
 }
 
@@ -325,7 +326,7 @@ void index_kitti_raw(const fs::path& dir, std::vector<LogSweep>& sweeps, std::ve
 void index_sweeps(const fs::path& dir, const ReadOptions& options, std::vector<LogSweep>& sweeps) {
   const SweepSequence sequence(dir.string(), options);
   for (const std::string& p : sequence.paths()) {
-    std::string name = fs::path(p).filename().string();
+    std::string name = detail::without_zstd_suffix(fs::path(p).filename().string());
     for (const std::string& ext : supported_cloud_extensions()) {
       if (name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0) {
         name = name.substr(0, name.size() - ext.size());

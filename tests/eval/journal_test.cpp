@@ -38,6 +38,12 @@ SceneResult scene(const std::string& name, double epe_sum, bool with_three_way) 
     s.three_way = t;
     s.moving_by_motion = {sums(10, 1.0 / 7.0, 2), metrics::FlowErrorSums{}, sums(50, epe_sum / 11.0, 5),
                           sums(30, 0.3, 3), sums(10, 2.0 / 3.0, 0)};
+    BucketedSums b(BucketedOptions{}.edges().size());
+    b.cells[1][0] = {7, 0.1 / 3.0, 0.01 / 7.0};
+    b.cells[1][50] = {2, 1.0 / 9.0, 5.0 / 3.0};
+    b.cells[3][4] = {1, epe_sum / 13.0, 0.17};
+    b.three_way[1][1] = {2, 1.0 / 9.0, 5.0 / 3.0};
+    s.bucketed = b;
   }
   return s;
 }
@@ -52,7 +58,25 @@ bool same(const ThreeWaySums& a, const ThreeWaySums& b) {
          same(a.background_static, b.background_static) && same(a.background_dynamic, b.background_dynamic);
 }
 
+bool same(const BucketCell& a, const BucketCell& b) {
+  return a.count == b.count && a.error_sum == b.error_sum && a.speed_sum == b.speed_sum;
+}
+
+bool same(const BucketedSums& a, const BucketedSums& b) {
+  for (std::size_t c = 0; c < kMetaClassCount; ++c) {
+    if (a.cells[c].size() != b.cells[c].size()) return false;
+    for (std::size_t k = 0; k < a.cells[c].size(); ++k) {
+      if (!same(a.cells[c][k], b.cells[c][k])) return false;
+    }
+    if (!same(a.three_way[c][0], b.three_way[c][0]) || !same(a.three_way[c][1], b.three_way[c][1])) return false;
+  }
+  return true;
+}
+
 bool same(const SceneResult& a, const SceneResult& b) {
+  if (a.bucketed.has_value() != b.bucketed.has_value() || (a.bucketed && !same(*a.bucketed, *b.bucketed))) {
+    return false;
+  }
   if (a.name != b.name || a.motion != b.motion || !same(a.all, b.all) || !same(a.moving, b.moving) ||
       !same(a.statics, b.statics) || a.three_way.has_value() != b.three_way.has_value() ||
       a.moving_by_motion.size() != b.moving_by_motion.size()) {
@@ -100,6 +124,12 @@ TEST(EvalJournal, RefusesImpossibleSums) {
   EXPECT_THROW(scene_from_json(j), core::Error);
   j = scene_to_json(scene("x", 1.0, true));
   j["moving_by_motion"].erase(0);  // bins other than this version's
+  EXPECT_THROW(scene_from_json(j), core::Error);
+  j = scene_to_json(scene("x", 1.0, true));
+  j["bucketed"][1].erase(0);  // speed buckets other than this version's
+  EXPECT_THROW(scene_from_json(j), core::Error);
+  j = scene_to_json(scene("x", 1.0, true));
+  j["bucketed"][1][0][0] = -3;  // a negative count
   EXPECT_THROW(scene_from_json(j), core::Error);
 }
 

@@ -17,6 +17,8 @@ sceneflow_add_test_suite(test_io
     sequence_test.cpp
     sweep_log_test.cpp
     zip_reader_test.cpp
+    zstd_test.cpp
+    av2_flow_export_test.cpp
   LIBS sceneflow::io ZLIB::ZLIB)
 # feather_test.cpp: Arrow JS fixtures in data/, and compressed files it builds itself.
 target_link_libraries(test_io PRIVATE PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::FLATBUFFERS)

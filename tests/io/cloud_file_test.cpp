@@ -83,7 +83,7 @@ TEST(CloudFile, NpzWithoutPointsIsAnError) {
 
 TEST(CloudFile, UnknownExtensionListsTheSupportedOnes) {
   EXPECT_FILE_ERROR(read_cloud("scan.xyz"), "scan.xyz",
-                    "unknown point-cloud file extension (supported: .bin, .pcd.bin, .ply, .pcd, .npy, .npz)");
+                    "unknown point-cloud file extension (supported: .bin, .pcd.bin, .ply, .pcd, .npy, .npz, each also zstd-compressed");
   EXPECT_FILE_ERROR(write_cloud("scan", sample(1)), "scan", "unknown point-cloud file extension");
 }
 

@@ -43,6 +43,9 @@ struct FramePair {
   std::optional<Eigen::Matrix4d> ego_motion;
   /// Seconds between the two sweeps, when known.
   std::optional<double> dt;
+  /// Flow estimates that another method stored with the pair (e.g. "est_flow" of the Argoverse 2 exports of
+  /// ZeroFlow / ICP-Flow), each [N1,3], NaN on the rows it has no estimate for.
+  std::map<std::string, Points> estimates;
 };
 
 /// Keeps the rows of `points` selected by `indices`, in that order.

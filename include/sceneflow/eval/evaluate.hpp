@@ -1,7 +1,8 @@
 #pragma once
 /// Scene-flow evaluation over a labeled dataset: EPE3D, ACC(0.05), ACC(0.1) and Outliers, per point over the
 /// whole set (the paper's way) and as per-scene means, for all scored points and split into moving and static
-/// ones, and the three-way EPE of the Argoverse 2 challenge (three_way.hpp); with a model under an inference
+/// ones, the three-way EPE of the 2023 Argoverse 2 challenge (three_way.hpp) and the bucketed normalized EPE of
+/// the 2024 one (bucketed.hpp); with a model under an inference
 /// protocol, a per-pair optimisation (NSFP) or a trivial baseline (zero flow, ICP rigid motion).
 
 #include <array>
@@ -14,6 +15,8 @@
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/core/progress.hpp"
+#include "sceneflow/eval/bucketed.hpp"
+#include "sceneflow/eval/label_free.hpp"
 #include "sceneflow/eval/moving_points.hpp"
 #include "sceneflow/eval/three_way.hpp"
 #include "sceneflow/infer/nsfp.hpp"
@@ -39,6 +42,11 @@ Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOpti
 /// Neural Scene Flow Prior (infer/nsfp.hpp) fitted to the non-ground points of both frames, every non-ground
 /// point scored at full resolution; ground points are flagged as ground.
 Predictor nsfp_predictor(data::GroundRemovalOptions ground, infer::NsfpOptions options = {});
+
+/// The estimate `name` that another method stored with the pair (FramePair::estimates, e.g. "est_flow"): the
+/// points it has a finite estimate for are predicted, the rest are not scored. Throws core::Error for a pair
+/// without that estimate.
+Predictor stored_flow_predictor(data::GroundRemovalOptions ground, std::string name);
 
 /// One constant flow for every point (the "mean-flow" reference: a training split's mean flow).
 Predictor constant_flow_predictor(data::GroundRemovalOptions ground, Eigen::Vector3f flow);
@@ -82,12 +90,15 @@ struct SceneResult {
   std::vector<metrics::FlowErrorSums> moving_by_motion;
   MotionSource motion = MotionSource::kNone;
   std::optional<ThreeWayResult> three_way;  ///< when the pair has foreground labels (three_way.hpp)
+  std::optional<BucketedSums> bucketed;     ///< when the pair has per-point classes (bucketed.hpp)
+  std::optional<LabelFreeSums> label_free;  ///< when measured (label_free.hpp): every pair of an unlabeled log
 };
 
 struct EvalOptions {
   float moving_threshold = 0.05f;  ///< m; see moving_points()
   bool drop_non_finite = false;
   ThreeWayOptions three_way;
+  BucketedOptions bucketed;
 };
 
 struct EvalResult {
@@ -99,6 +110,10 @@ struct EvalResult {
   std::int64_t split_scenes = 0;  ///< scenes with a moving/static split
   ThreeWayResult three_way;       ///< point-weighted over the scenes that have one
   std::int64_t three_way_scenes = 0;
+  BucketedSums bucketed;  ///< point-weighted over the scenes that have one
+  std::int64_t bucketed_scenes = 0;
+  LabelFreeSums label_free;  ///< point-weighted over the scenes that have one
+  std::int64_t label_free_scenes = 0;
 
   nlohmann::json to_json(bool with_scenes = true) const;
 };

@@ -35,6 +35,12 @@ struct MovingMask {
 std::optional<registration::RigidMotion> fitted_ego_motion(const core::FramePair& pair, float threshold = 0.05f,
                                                            const std::vector<std::uint8_t>* exclude = nullptr);
 
+/// The sensor's motion the challenge metrics measure each point's own motion against: the pair's poses where it
+/// has them (exact), else fitted_ego_motion over the points flagged in `scored`. Empty when neither is possible.
+std::optional<registration::RigidMotion> scoring_ego_motion(const core::FramePair& pair,
+                                                            const std::vector<std::uint8_t>& scored,
+                                                            float fit_threshold = 0.05f);
+
 MovingMask moving_points(const core::FramePair& pair, float threshold = 0.05f,
                          const std::vector<std::uint8_t>* exclude = nullptr);
 

@@ -19,7 +19,7 @@ namespace sceneflow::io {
 /// The extensions read_cloud understands, e.g. ".pcd.bin".
 const std::vector<std::string>& supported_cloud_extensions();
 
-/// True when `path` ends in one of supported_cloud_extensions() (case-insensitive).
+/// True when `path` ends in one of supported_cloud_extensions(), optionally followed by ".zst" (case-insensitive).
 bool has_cloud_extension(const std::string& path);
 
 /// Reads a sweep in any supported format. An unknown extension is a
