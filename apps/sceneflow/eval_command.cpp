@@ -1,6 +1,7 @@
 // `sceneflow eval`: the standard scene-flow metrics of a model (and of the zero-flow and ICP baselines) over a
 // labeled dataset, per point and per scene, all / moving / static points, three-way EPE; a table and optionally JSON.
 
+#include <Eigen/LU>
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/nn/model_file.hpp"
+#include "sceneflow/registration/odometry.hpp"
 
 namespace sceneflow::cli {
 
@@ -63,6 +65,9 @@ struct EvalArgs {
   bool label_free = false;
   bool cycle = false;
   float cap = 1.0f;
+  std::string deskew = "auto";
+  bool odometry_wanted = false;  // derived: --ego-motion odometry or --baseline odometry
+  registration::OdometryOptions odometry;
 };
 
 // The pairs eval scores: the pair files of a dataset folder, or the consecutive sweeps of driving logs (every
@@ -71,11 +76,20 @@ struct PairSource {
   std::vector<std::string> files;
   std::vector<NamedLog> logs;
   std::vector<std::pair<std::size_t, std::int64_t>> log_pairs;  // (log, pair index)
+  // Per log, the sequence odometry's world-from-sensor pose of each sweep (up to the last one scored), when it
+  // was run: then every pair's ego motion is the odometry's, replacing the log's poses.
+  std::vector<std::vector<Eigen::Matrix4d>> odometry;
 
   std::size_t size() const { return logs.empty() ? files.size() : log_pairs.size(); }
   core::FramePair read(std::size_t i, const io::ReadOptions& options) const {
     if (logs.empty()) return io::read_pair(files[i], options);
-    return logs[log_pairs[i].first].log.pair(log_pairs[i].second);
+    const auto [l, k] = log_pairs[i];
+    core::FramePair pair = logs[l].log.pair(k);
+    if (!odometry.empty()) {
+      const auto& poses = odometry[l];
+      pair.ego_motion = poses[static_cast<std::size_t>(k + 1)].inverse() * poses[static_cast<std::size_t>(k)];
+    }
+    return pair;
   }
   // The scene's name in tables: the pair file's name, or the log's first sweep of the pair.
   std::string name(std::size_t i) const {
@@ -91,6 +105,37 @@ struct PairSource {
   }
 };
 
+// Runs the sequence odometry over every log of `source` up to its last scored sweep; prints how it went.
+void run_odometry(PairSource& source, registration::OdometryOptions o, const std::string& deskew,
+                  const GlobalOptions& global) {
+  for (std::size_t l = 0; l < source.logs.size(); ++l) {
+    const io::SweepLog& log = source.logs[l].log;
+    std::int64_t last = 0;
+    for (const auto& [which, k] : source.log_pairs) {
+      if (which == l) last = std::max(last, k + 1);
+    }
+    o.deskew = deskew == "on" || (deskew == "auto" && log.format() == io::LogFormat::kKitti);
+    registration::Odometry odometry(o);
+    ProgressDisplay progress("odometry", global);
+    const auto start = std::chrono::steady_clock::now();
+    double sigma = 0, matched = 0;
+    for (std::int64_t k = 0; k <= last; ++k) {
+      const registration::OdometryStep step = odometry.register_sweep(log.sweep(k).xyz);
+      sigma += step.sigma;
+      matched += step.source_points > 0 ? static_cast<double>(step.correspondences) / step.source_points : 0.0;
+      progress.callback()(k + 1, last + 1);
+    }
+    progress.finish();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const auto n = static_cast<double>(last + 1);
+    fmt::print(stderr, "odometry{}: {} sweeps in {:.1f} s ({:.0f} ms a sweep, reading included){}; mean threshold "
+               "{:.3f} m, {:.0f} % of the source points matched\n",
+               source.logs[l].name.empty() ? "" : " (" + source.logs[l].name + ")", last + 1, seconds,
+               1000 * seconds / n, o.deskew ? ", deskewed" : "", sigma / n, 100 * matched / std::max(1.0, n - 1));
+    source.odometry.push_back(odometry.poses());
+  }
+}
+
 PairSource open_pairs(const EvalArgs& a, const io::ReadOptions& read) {
   PairSource source;
   if (auto logs = open_logs(a.dataset, a.format, a.scene, read)) {
@@ -104,6 +149,9 @@ PairSource open_pairs(const EvalArgs& a, const io::ReadOptions& read) {
     return source;
   }
   if (!a.format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + a.dataset);
+  if (a.odometry_wanted) {
+    throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over pair files");
+  }
   std::vector<std::string> files = eval::list_pair_files(a.dataset);
   for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(a.stride)) source.files.push_back(files[i]);
   if (a.limit > 0 && static_cast<std::int64_t>(source.files.size()) > a.limit) {
@@ -230,10 +278,11 @@ void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::
 // The label-free measures (eval/label_free.hpp) of every method that has them, by range band.
 void print_label_free(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
                       const std::vector<double>& seconds_per_pair, const eval::LabelFreeOptions& o) {
-  bool any = false, cycle = false;
+  bool any = false, cycle = false, statics = false;
   for (const auto& r : results) {
     any = any || r.label_free_scenes > 0;
     cycle = cycle || !r.label_free.cycle.empty();
+    statics = statics || !r.label_free.static_consistency.empty();
   }
   if (!any) return;
   const auto& edges = o.range_edges;
@@ -242,11 +291,16 @@ void print_label_free(const std::vector<Method>& methods, const std::vector<eval
   };
   fmt::print(
       "label-free measures (m, each point capped at {} m): next = distance from frame 1 moved by the flow to frame "
-      "2's nearest non-ground point{}; by horizontal range\n",
-      o.cap, cycle ? "; cycle = distance back to the start after the flow and the backward flow" : "");
+      "2's nearest non-ground point{}{}; by horizontal range\n",
+      o.cap, cycle ? "; cycle = distance back to the start after the flow and the backward flow" : "",
+      statics ? fmt::format("; static = distance from the odometry's motion on the points it brings within {} m of "
+                            "frame 2",
+                            o.static_distance)
+              : "");
   fmt::print("{:<48} {:>8}", "", "next");
   for (std::size_t k = 0; k < edges.size(); ++k) fmt::print(" {:>10}", band(k));
   if (cycle) fmt::print(" {:>8}", "cycle");
+  if (statics) fmt::print(" {:>8} {:>10}", "static", "static pts");
   fmt::print(" {:>10} {:>8}\n", "points", "s/pair");
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
@@ -255,6 +309,9 @@ void print_label_free(const std::vector<Method>& methods, const std::vector<eval
                value_or_dash(r.label_free.next_sweep_total().mean()));
     for (const eval::DistanceSums& b : r.label_free.next_sweep) fmt::print(" {:>10}", value_or_dash(b.mean()));
     if (cycle) fmt::print(" {:>8}", value_or_dash(r.label_free.cycle_total().mean()));
+    if (statics) {
+      fmt::print(" {:>8} {:>10}", value_or_dash(r.label_free.static_total().mean()), r.label_free.static_total().count);
+    }
     fmt::print(" {:>10} {:>8.3f}\n", r.label_free.next_sweep_total().count, seconds_per_pair[i]);
   }
 }
@@ -385,7 +442,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   }
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
-  const PairSource source = open_pairs(a, read);
+  PairSource source = open_pairs(a, read);
+  if (a.odometry_wanted) run_odometry(source, a.odometry, a.deskew, global);
   if (source.size() == 0) throw core::FileError(a.dataset, "holds no pair of sweeps to evaluate");
   const data::GroundRemovalOptions ground = ground_options(a, source.read(0, read), !source.logs.empty());
   std::vector<std::string> files;
@@ -429,7 +487,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     const std::vector<std::string> egos = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
     for (const std::string& ego : egos) {
       infer::InferenceOptions options = inference;
-      options.ego.source = registration::parse_ego_motion(ego, "--ego-motion");
+      // The odometry's motion is handed to each pair as its poses' (PairSource::read).
+      options.ego.source = registration::parse_ego_motion(ego == "odometry" ? "poses" : ego, "--ego-motion");
       add(ego == "none" ? path : path + " [ego " + ego + "]", "model", eval::model_predictor(model, options));
       variants.push_back({methods.size() - 1, model, options});
     }
@@ -445,6 +504,12 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       add(fmt::format("mean flow of {}", short_name(from)), "mean-flow", eval::constant_flow_predictor(ground, mean));
     } else if (b == "nsfp") {
       add("NSFP", "nsfp", eval::nsfp_predictor(ground, a.nsfp));
+    } else if (b == "odometry") {
+      registration::EgoMotionOptions ego;
+      ego.source = registration::EgoMotion::kPoses;
+      add("odometry rigid", "odometry", [ground, ego](const core::FramePair& pair) {
+        return infer::predict_rigid(pair, ground, ego);
+      });
     } else if (b == "stored") {
       add("stored estimate (est_flow)", "stored", eval::stored_flow_predictor(ground, "est_flow"));
     } else if (b == "oracle-translation") {
@@ -536,6 +601,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
         keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
         next.emplace(core::select_rows(pair.pos2, keep2));
       }
+      const std::optional<registration::RigidMotion> odometry_motion =
+          source.odometry.empty() ? std::nullopt
+                                  : std::optional(registration::RigidMotion::from_matrix(*pair.ego_motion));
       const std::optional<core::FramePair> reversed =
           a.cycle ? std::optional<core::FramePair>(eval::reversed_pair(pair)) : std::nullopt;
       std::vector<std::optional<infer::FlowPrediction>> made(stages.size()), made_back(stages.size());
@@ -572,7 +640,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
               backward = core::select_rows(b.flow, keep2);
             }
             result.label_free =
-                eval::label_free_sums(pair.pos1, p.flow, scored, *next, backward ? &*backward : nullptr, label_free);
+                eval::label_free_sums(pair.pos1, p.flow, scored, *next, backward ? &*backward : nullptr,
+                                      odometry_motion ? &*odometry_motion : nullptr, label_free);
           }
           record.scenes.push_back(std::move(result));
           record.seconds.push_back(spent);
@@ -649,8 +718,9 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "oracle-translation (each scene's own mean flow; uses labels), "
                   "oracle-rigid (the rigid motion fitted to the static points' flow; uses labels), stored (the "
                   "estimate another method stored in the pair file: est_flow of the Argoverse 2 exports of "
-                  "ZeroFlow / ICP-Flow)")
-      ->check(CLI::IsMember({"zero", "icp", "nsfp", "mean-flow", "oracle-translation", "oracle-rigid", "stored"}));
+                  "ZeroFlow / ICP-Flow), odometry (the motion of a driving log's sequence odometry, as with "
+                  "--ego-motion odometry)")
+      ->check(CLI::IsMember({"zero", "icp", "nsfp", "mean-flow", "oracle-translation", "oracle-rigid", "stored", "odometry"}));
   cmd->add_option("--nsfp-iterations", a->nsfp.max_iterations,
                   "Most Adam steps of --baseline nsfp per pair (it stops earlier once the loss has not improved "
                   "by 1e-4 for 100 steps)")
@@ -661,8 +731,20 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "sibling folder train/)");
   cmd->add_option("--ego-motion", a->ego_motions,
                   "Ego-motion compensation before each model (repeatable, each scored): none (the paper's setting), "
-                  "icp (ICP of the non-ground points), poses (the poses stored in the pair files)")
-      ->check(CLI::IsMember({"none", "icp", "poses"}));
+                  "icp (ICP of the non-ground points), poses (the poses stored in the pair files), odometry (a "
+                  "driving log's sequence odometry: each sweep registered onto a local map of the sweeps before it)")
+      ->check(CLI::IsMember({"none", "icp", "poses", "odometry"}));
+  cmd->add_option("--deskew", a->deskew,
+                  "Deskew each sweep by the motion during it before the odometry registers it (a spinning sensor's "
+                  "sweep is not one instant): auto (on for KITTI logs, whose sweeps are raw), on, off")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--odometry-voxel", a->odometry.voxel_size, "Voxel of the odometry's local map (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--odometry-max-range", a->odometry.max_range, "Range of the points the odometry uses (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   cmd->add_option(
@@ -730,7 +812,11 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of random sampling (--sampling random)")->capture_default_str();
   cmd->add_flag("--drop-non-finite", a->drop_non_finite, "Drop NaN/Inf points instead of rejecting the file");
-  cmd->callback([a, &global] { run_eval(*a, global); });
+  cmd->callback([a, &global] {
+    const auto asks = [](const std::vector<std::string>& v) { return std::count(v.begin(), v.end(), "odometry") > 0; };
+    a->odometry_wanted = asks(a->ego_motions) || asks(a->baselines);
+    run_eval(*a, global);
+  });
 }
 
 }  // namespace sceneflow::cli

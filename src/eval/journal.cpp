@@ -139,7 +139,8 @@ nlohmann::json scene_to_json(const SceneResult& scene) {
   }
   if (scene.bucketed) j["bucketed"] = bucketed_json(*scene.bucketed);
   if (scene.label_free) {
-    j["label_free"] = {distances_json(scene.label_free->next_sweep), distances_json(scene.label_free->cycle)};
+    j["label_free"] = {distances_json(scene.label_free->next_sweep), distances_json(scene.label_free->cycle),
+                       distances_json(scene.label_free->static_consistency)};
   }
   return j;
 }
@@ -167,8 +168,10 @@ SceneResult scene_from_json(const nlohmann::json& j) {
     if (j.contains("bucketed")) s.bucketed = bucketed_from(j["bucketed"], BucketedOptions{}.edges().size());
     if (j.contains("label_free")) {
       const nlohmann::json& l = j["label_free"];
-      if (!l.is_array() || l.size() != 2) throw core::Error("a label-free record is not [next sweep, cycle]");
-      s.label_free = LabelFreeSums{distances_from(l[0]), distances_from(l[1])};
+      if (!l.is_array() || l.size() != 3) {
+        throw core::Error("a label-free record is not [next sweep, cycle, static consistency]");
+      }
+      s.label_free = LabelFreeSums{distances_from(l[0]), distances_from(l[1]), distances_from(l[2])};
     }
     return s;
   } catch (const nlohmann::json::exception& e) {

@@ -50,10 +50,12 @@ double DistanceSums::mean() const {
 void LabelFreeSums::add(const LabelFreeSums& other) {
   add_all(next_sweep, other.next_sweep);
   add_all(cycle, other.cycle);
+  add_all(static_consistency, other.static_consistency);
 }
 
 DistanceSums LabelFreeSums::next_sweep_total() const { return total(next_sweep); }
 DistanceSums LabelFreeSums::cycle_total() const { return total(cycle); }
+DistanceSums LabelFreeSums::static_total() const { return total(static_consistency); }
 
 nlohmann::json LabelFreeSums::to_json(const LabelFreeOptions& options) const {
   nlohmann::json j = {{"cap_m", options.cap},
@@ -63,6 +65,11 @@ nlohmann::json LabelFreeSums::to_json(const LabelFreeOptions& options) const {
   if (!cycle.empty()) {
     j["cycle_m"] = number_or_null(cycle_total().mean());
     j["cycle_by_range"] = bands_json(cycle, options);
+  }
+  if (!static_consistency.empty()) {
+    j["static_consistency_m"] = number_or_null(static_total().mean());
+    j["static_points"] = static_total().count;
+    j["static_consistency_by_range"] = bands_json(static_consistency, options);
   }
   return j;
 }
@@ -87,7 +94,7 @@ core::FramePair reversed_pair(const core::FramePair& pair) {
 
 LabelFreeSums label_free_sums(const core::Points& pos1, const core::Points& flow, const std::vector<std::uint8_t>& scored,
                               const registration::PointIndex& next, const core::Points* backward,
-                              const LabelFreeOptions& options) {
+                              const registration::RigidMotion* odometry, const LabelFreeOptions& options) {
   const auto n = static_cast<std::size_t>(pos1.rows());
   if (flow.rows() != pos1.rows() || scored.size() != n) {
     throw core::Error("label-free measures: the flow or the mask does not cover frame 1");
@@ -102,6 +109,7 @@ LabelFreeSums label_free_sums(const core::Points& pos1, const core::Points& flow
   LabelFreeSums s;
   s.next_sweep.resize(edges.size());
   if (backward != nullptr) s.cycle.resize(edges.size());
+  if (odometry != nullptr) s.static_consistency.resize(edges.size());
   if (next.size() == 0) return s;
   const double cap = options.cap;
   for (std::size_t i = 0; i < n; ++i) {
@@ -118,6 +126,12 @@ LabelFreeSums label_free_sums(const core::Points& pos1, const core::Points& flow
       const Eigen::RowVector3f back = moved + backward->row(nn.index);
       s.cycle[band].count += 1;
       s.cycle[band].sum += std::min(cap, static_cast<double>((back - pos1.row(r)).norm()));
+    }
+    if (odometry != nullptr) {
+      const Eigen::RowVector3f still = (odometry->rotation * pos1.row(r).transpose() + odometry->translation).transpose();
+      if (next.nearest(still.data()).dist2 > options.static_distance * options.static_distance) continue;
+      s.static_consistency[band].count += 1;
+      s.static_consistency[band].sum += std::min(cap, static_cast<double>((moved - still).norm()));
     }
   }
   return s;

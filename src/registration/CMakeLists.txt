@@ -7,6 +7,7 @@ add_library(sceneflow_registration
   clusters.cpp
   ego_motion.cpp
   flow_motion.cpp
+  odometry.cpp
 )
 add_library(sceneflow::registration ALIAS sceneflow_registration)
 sceneflow_target_defaults(sceneflow_registration)

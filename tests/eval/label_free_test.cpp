@@ -37,14 +37,14 @@ TEST(LabelFree, ExactFlowScoresZeroAndZeroFlowScoresTheCappedNearestDistance) {
   const registration::PointIndex next(pos2);
   const std::vector<std::uint8_t> all(400, 1);
   const core::Points exact = core::Points::Zero(400, 3).rowwise() + shift;
-  EXPECT_NEAR(label_free_sums(pos1, exact, all, next, nullptr).next_sweep_total().mean(), 0.0, 1e-6);
+  EXPECT_NEAR(label_free_sums(pos1, exact, all, next, nullptr, nullptr).next_sweep_total().mean(), 0.0, 1e-6);
 
   LabelFreeOptions o;
   o.cap = 0.5f;
   const core::Points zero = core::Points::Zero(400, 3);
   double reference = 0;
   for (Eigen::Index i = 0; i < 400; ++i) reference += std::min(0.5, nearest_distance(pos2, pos1.row(i)));
-  const LabelFreeSums s = label_free_sums(pos1, zero, all, next, nullptr, o);
+  const LabelFreeSums s = label_free_sums(pos1, zero, all, next, nullptr, nullptr, o);
   EXPECT_EQ(s.next_sweep_total().count, 400);
   EXPECT_NEAR(s.next_sweep_total().sum, reference, 1e-3);
   EXPECT_TRUE(s.cycle.empty());
@@ -55,7 +55,7 @@ TEST(LabelFree, BandsSplitByHorizontalRangeAndOnlyScoredPointsCount) {
   pos1 << 5, 0, 0, 0, 15, 0, -25, 0, 3, 30, 30, 0, 1, 1, 0;
   const core::Points pos2 = pos1.rowwise() + Eigen::RowVector3f(0.f, 0.f, 0.3f);
   const registration::PointIndex next(pos2);
-  const LabelFreeSums s = label_free_sums(pos1, core::Points::Zero(5, 3), {1, 1, 1, 1, 0}, next, nullptr);
+  const LabelFreeSums s = label_free_sums(pos1, core::Points::Zero(5, 3), {1, 1, 1, 1, 0}, next, nullptr, nullptr);
   ASSERT_EQ(s.next_sweep.size(), 4u);
   for (int k = 0; k < 4; ++k) {
     EXPECT_EQ(s.next_sweep[static_cast<std::size_t>(k)].count, 1) << k;
@@ -71,11 +71,28 @@ TEST(LabelFree, CycleIsZeroForConsistentFlowAndTheMotionForAOneWayOne) {
   const std::vector<std::uint8_t> all(300, 1);
   const core::Points forward = core::Points::Zero(300, 3).rowwise() + shift;
   const core::Points backward = core::Points::Zero(300, 3).rowwise() - shift;
-  EXPECT_NEAR(label_free_sums(pos1, forward, all, next, &backward).cycle_total().mean(), 0.0, 1e-6);
+  EXPECT_NEAR(label_free_sums(pos1, forward, all, next, &backward, nullptr).cycle_total().mean(), 0.0, 1e-6);
   const core::Points still = core::Points::Zero(300, 3);
-  EXPECT_NEAR(label_free_sums(pos1, forward, all, next, &still).cycle_total().mean(), 0.4, 1e-6);
+  EXPECT_NEAR(label_free_sums(pos1, forward, all, next, &still, nullptr).cycle_total().mean(), 0.4, 1e-6);
   const core::Points short_backward = core::Points::Zero(10, 3);
-  EXPECT_THROW(label_free_sums(pos1, forward, all, next, &short_backward), core::Error);
+  EXPECT_THROW(label_free_sums(pos1, forward, all, next, &short_backward, nullptr), core::Error);
+}
+
+TEST(LabelFree, StaticConsistencyScoresTheOdometrysStaticPointsOnly) {
+  // A static world seen from a sensor that moved 0.5 m along x, with one object of 20 points moving along y.
+  core::Points pos1 = ring_points(220, 5);
+  registration::RigidMotion motion;
+  motion.translation << -0.5f, 0.f, 0.f;  // frame-1 to frame-2 coordinates
+  core::Points pos2 = motion.apply(pos1);
+  for (int i = 0; i < 20; ++i) pos2(i, 1) += 3.f;
+  const registration::PointIndex next(pos2);
+  const std::vector<std::uint8_t> all(220, 1);
+  const core::Points ego = motion.apply(pos1) - pos1;
+  const LabelFreeSums exact = label_free_sums(pos1, ego, all, next, nullptr, &motion);
+  EXPECT_EQ(exact.static_total().count, 200);  // the moving object is not static under the odometry
+  EXPECT_NEAR(exact.static_total().mean(), 0.0, 1e-6);
+  const LabelFreeSums zero = label_free_sums(pos1, core::Points::Zero(220, 3), all, next, nullptr, &motion);
+  EXPECT_NEAR(zero.static_total().mean(), 0.5, 1e-5);
 }
 
 TEST(LabelFree, SumsAddOverPairs) {

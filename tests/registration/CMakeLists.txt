@@ -4,4 +4,5 @@ sceneflow_add_test_suite(test_registration
     clusters_test.cpp
     ego_motion_test.cpp
     flow_motion_test.cpp
+    odometry_test.cpp
   LIBS sceneflow::registration)

@@ -11,7 +11,11 @@
 ///     backward flow b of its nearest non-ground frame-2 point brings it back, and ||p + f + b − p|| (capped)
 ///     measures how far forward and backward disagree. It rewards self-consistent flow; it is fooled by
 ///     methods that are consistently wrong (zero flow scores 0 on a static scene and on a moving one alike).
-/// Both are reported per range band (horizontal distance from the sensor), point-weighted over a sequence, and
+/// (c) Static consistency: on the points that a sequence-level odometry calls static (its motion T brings them
+///     within `static_distance` of frame 2's non-ground points), ||f − (T·p − p)||, capped. It rewards leaving
+///     the static world at the sensor's motion; it is fooled by the odometry itself (its own flow scores 0 by
+///     construction) and says nothing of moving objects, so it is read beside (a).
+/// All are reported per range band (horizontal distance from the sensor), point-weighted over a sequence, and
 /// compared between methods on the same points: each measure alone can be gamed, and only differences between
 /// methods on the same pairs mean something.
 
@@ -22,11 +26,13 @@
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/registration/point_index.hpp"
+#include "sceneflow/registration/rigid_motion.hpp"
 
 namespace sceneflow::eval {
 
 struct LabelFreeOptions {
   float cap = 1.0f;  ///< m
+  float static_distance = 0.1f;  ///< m: (c)'s static points land this near frame 2 under the odometry
   /// Band k holds horizontal ranges [edges[k], edges[k+1]) m; the last band is open above the last edge.
   std::vector<float> range_edges = {0.0f, 10.0f, 20.0f, 35.0f};
 };
@@ -40,10 +46,12 @@ struct DistanceSums {
 struct LabelFreeSums {
   std::vector<DistanceSums> next_sweep;  ///< (a) per band
   std::vector<DistanceSums> cycle;       ///< (b) per band; empty when the method was not run backwards
+  std::vector<DistanceSums> static_consistency;  ///< (c) per band; empty without an odometry
 
   void add(const LabelFreeSums& other);
   DistanceSums next_sweep_total() const;
   DistanceSums cycle_total() const;
+  DistanceSums static_total() const;
   nlohmann::json to_json(const LabelFreeOptions& options) const;
 };
 
@@ -53,9 +61,10 @@ core::FramePair reversed_pair(const core::FramePair& pair);
 
 /// The measures of one pair. `flow` [N1,3] is the method's flow of pair.pos1, `scored` [N1] flags the points to
 /// score (non-ground, predicted); `next` indexes frame 2's non-ground points. `backward`, when given, is the
-/// method's flow of those same indexed points run backwards (one row per point of `next`, in its order).
+/// method's flow of those same indexed points run backwards (one row per point of `next`, in its order);
+/// `odometry`, when given, is the sequence odometry's motion of the pair (frame-1 to frame-2 coordinates).
 LabelFreeSums label_free_sums(const core::Points& pos1, const core::Points& flow, const std::vector<std::uint8_t>& scored,
                               const registration::PointIndex& next, const core::Points* backward,
-                              const LabelFreeOptions& options = {});
+                              const registration::RigidMotion* odometry, const LabelFreeOptions& options = {});
 
 }  // namespace sceneflow::eval
