@@ -4,6 +4,8 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -123,6 +125,51 @@ void add_log_options(CLI::App* cmd, std::string& format, std::string& scene) {
   cmd->add_option("--scene", scene, "nuScenes: the scene of the dataroot to read (default: every scene)");
 }
 
+void add_odometry_options(CLI::App* cmd, std::string& deskew, registration::OdometryOptions& odometry) {
+  cmd->add_option("--deskew", deskew,
+                  "--ego-motion odometry: deskew each sweep by the motion during it before it is registered (a "
+                  "spinning sensor's sweep is not one instant): auto (on for KITTI logs, whose sweeps are raw), on, "
+                  "off")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--odometry-voxel", odometry.voxel_size, "--ego-motion odometry: voxel of its local map (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--odometry-source-voxel", odometry.source_voxel,
+                  "--ego-motion odometry: it registers one point per voxel of this many map voxels")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--odometry-max-range", odometry.max_range, "--ego-motion odometry: range of the points it uses (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+std::vector<Eigen::Matrix4d> log_odometry(const NamedLog& l, registration::OdometryOptions o, const std::string& deskew,
+                                          std::int64_t sweeps, const GlobalOptions& global) {
+  const io::SweepLog& log = l.log;
+  const std::int64_t n = sweeps > 0 ? std::min(sweeps, log.size()) : log.size();
+  o.deskew = deskew == "on" || (deskew == "auto" && log.format() == io::LogFormat::kKitti);
+  registration::Odometry odometry(o);
+  ProgressDisplay progress("odometry", global);
+  const auto start = std::chrono::steady_clock::now();
+  double sigma = 0, matched = 0;
+  for (std::int64_t k = 0; k < n; ++k) {
+    const registration::OdometryStep step = odometry.register_sweep(log.sweep(k).xyz);
+    sigma += step.sigma;
+    if (k > 0 && step.source_points > 0) matched += static_cast<double>(step.correspondences) / step.source_points;
+    progress.callback()(k + 1, n);
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fmt::print(stderr,
+             "odometry{}: {} sweeps in {:.1f} s ({:.0f} ms a sweep, reading included){}; mean threshold {:.3f} m, "
+             "{:.0f} % of the source points within the final distance of the map\n",
+             l.name.empty() ? "" : " (" + l.name + ")", n, seconds, 1000 * seconds / static_cast<double>(n),
+             o.deskew ? ", deskewed" : "", sigma / static_cast<double>(n),
+             100 * matched / std::max<double>(1.0, static_cast<double>(n - 1)));
+  return odometry.poses();
+}
+
 std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, const std::string& format,
                                                const std::string& scene, const io::ReadOptions& read) {
   std::optional<io::LogFormat> kind;
@@ -166,8 +213,10 @@ void add_icp_voxel_option(CLI::App* cmd, double& voxel) {
 }
 
 void add_ground_options(CLI::App* cmd, std::string& ground, float& height_threshold, const std::string& help) {
-  cmd->add_option("--ground", ground, help + ": none, height, ransac or labels")
-      ->check(CLI::IsMember({"none", "height", "ransac", "labels"}))
+  cmd->add_option("--ground", ground,
+                  help + ": none, height, ransac, labels, or map (the same as labels: an Argoverse 2 log's ground "
+                         "from its map raster, points within 0.3 m of its height)")
+      ->check(CLI::IsMember({"none", "height", "ransac", "labels", "map"}))
       ->capture_default_str();
   cmd->add_option("--height-threshold", height_threshold, "Ground height (m, sensor frame) for --ground height")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sceneflow/core/progress.hpp"
+#include "sceneflow/registration/odometry.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/io/sweep_log.hpp"
 
@@ -79,6 +80,14 @@ void add_log_options(CLI::App* cmd, std::string& format, std::string& scene);
 /// not laid out as a log. Prints the logs' notes to stderr.
 std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, const std::string& format,
                                                const std::string& scene, const io::ReadOptions& read);
+
+/// --deskew, --odometry-voxel and --odometry-max-range: the sequence odometry of --ego-motion odometry.
+void add_odometry_options(CLI::App* cmd, std::string& deskew, registration::OdometryOptions& odometry);
+
+/// The odometry's world-from-sensor pose of each of the first `sweeps` sweeps of `log` (all when 0), deskewing
+/// them when `deskew` is "on", or "auto" and the log is KITTI (raw sweeps). Prints its time and fit to stderr.
+std::vector<Eigen::Matrix4d> log_odometry(const NamedLog& log, registration::OdometryOptions options,
+                                          const std::string& deskew, std::int64_t sweeps, const GlobalOptions& global);
 
 /// The process's peak resident memory in bytes (VmHWM), 0 where the system does not say.
 std::int64_t peak_memory_bytes();

@@ -105,34 +105,15 @@ struct PairSource {
   }
 };
 
-// Runs the sequence odometry over every log of `source` up to its last scored sweep; prints how it went.
-void run_odometry(PairSource& source, registration::OdometryOptions o, const std::string& deskew,
+// Runs the sequence odometry over every log of `source` up to its last scored sweep.
+void run_odometry(PairSource& source, const registration::OdometryOptions& o, const std::string& deskew,
                   const GlobalOptions& global) {
   for (std::size_t l = 0; l < source.logs.size(); ++l) {
-    const io::SweepLog& log = source.logs[l].log;
     std::int64_t last = 0;
     for (const auto& [which, k] : source.log_pairs) {
       if (which == l) last = std::max(last, k + 1);
     }
-    o.deskew = deskew == "on" || (deskew == "auto" && log.format() == io::LogFormat::kKitti);
-    registration::Odometry odometry(o);
-    ProgressDisplay progress("odometry", global);
-    const auto start = std::chrono::steady_clock::now();
-    double sigma = 0, matched = 0;
-    for (std::int64_t k = 0; k <= last; ++k) {
-      const registration::OdometryStep step = odometry.register_sweep(log.sweep(k).xyz);
-      sigma += step.sigma;
-      matched += step.source_points > 0 ? static_cast<double>(step.correspondences) / step.source_points : 0.0;
-      progress.callback()(k + 1, last + 1);
-    }
-    progress.finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const auto n = static_cast<double>(last + 1);
-    fmt::print(stderr, "odometry{}: {} sweeps in {:.1f} s ({:.0f} ms a sweep, reading included){}; mean threshold "
-               "{:.3f} m, {:.0f} % of the source points matched\n",
-               source.logs[l].name.empty() ? "" : " (" + source.logs[l].name + ")", last + 1, seconds,
-               1000 * seconds / n, o.deskew ? ", deskewed" : "", sigma / n, 100 * matched / std::max(1.0, n - 1));
-    source.odometry.push_back(odometry.poses());
+    source.odometry.push_back(log_odometry(source.logs[l], o, deskew, last + 1, global));
   }
 }
 
@@ -348,6 +329,13 @@ data::GroundRemovalOptions ground_options(const EvalArgs& a, const core::FramePa
   if (a.ground == "auto") {
     const bool labeled = first.labels.count("ground") > 0 && first.labels2.count("ground") > 0;
     g.method = labeled ? data::GroundRemoval::kLabels : log ? data::GroundRemoval::kRansac : data::GroundRemoval::kNone;
+  } else if (a.ground == "map") {
+    // The Argoverse 2 challenge's ground: the map raster's, which an Argoverse 2 log (or export) carries as labels.
+    if (first.labels.count("ground") == 0 || first.labels2.count("ground") == 0) {
+      throw CLI::ValidationError("--ground", "map: the data carries no map ground (an Argoverse 2 log needs its map/ "
+                                             "folder with the ground-height raster)");
+    }
+    g.method = data::GroundRemoval::kLabels;
   } else {
     g.method = data::parse_ground_removal(a.ground, "--ground");
   }
@@ -734,17 +722,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "icp (ICP of the non-ground points), poses (the poses stored in the pair files), odometry (a "
                   "driving log's sequence odometry: each sweep registered onto a local map of the sweeps before it)")
       ->check(CLI::IsMember({"none", "icp", "poses", "odometry"}));
-  cmd->add_option("--deskew", a->deskew,
-                  "Deskew each sweep by the motion during it before the odometry registers it (a spinning sensor's "
-                  "sweep is not one instant): auto (on for KITTI logs, whose sweeps are raw), on, off")
-      ->check(CLI::IsMember({"auto", "on", "off"}))
-      ->capture_default_str();
-  cmd->add_option("--odometry-voxel", a->odometry.voxel_size, "Voxel of the odometry's local map (m)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--odometry-max-range", a->odometry.max_range, "Range of the points the odometry uses (m)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  add_odometry_options(cmd, a->deskew, a->odometry);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   cmd->add_option(
@@ -775,8 +753,9 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--ground", a->ground,
                   "Ground removal: auto (the stored mask when there is one, else ransac for a driving log and none "
-                  "for pair files), labels, height, ransac, none")
-      ->check(CLI::IsMember({"auto", "labels", "height", "ransac", "none"}))
+                  "for pair files), labels, map (Argoverse 2: the map raster's ground, points within 0.3 m of its "
+                  "height, as the challenge defines it), height, ransac, none")
+      ->check(CLI::IsMember({"auto", "labels", "map", "height", "ransac", "none"}))
       ->capture_default_str();
   cmd->add_option("--height-threshold", a->height_threshold, "Ground height (m) for --ground height")
       ->capture_default_str();

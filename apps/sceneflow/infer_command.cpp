@@ -4,9 +4,11 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <Eigen/LU>
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +49,8 @@ struct InferArgs {
   float height_threshold = -1.4f;
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
+  std::string deskew = "auto";
+  registration::OdometryOptions odometry;
   std::string icp_metric = "point-to-plane";
   double icp_voxel = 0.0;
   std::string refine = "none";
@@ -145,7 +149,8 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.ground.method = data::parse_ground_removal(a.ground, "--ground");
   o.ground.height_threshold = a.height_threshold;
   o.ground_flow = infer::parse_ground_flow(a.ground_flow, "--ground-flow");
-  o.ego.source = registration::parse_ego_motion(a.ego_motion, "--ego-motion");
+  // The odometry's motion reaches each pair as its poses' (log_jobs).
+  o.ego.source = registration::parse_ego_motion(a.ego_motion == "odometry" ? "poses" : a.ego_motion, "--ego-motion");
   o.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   o.ego.icp.voxel_size = a.icp_voxel;
   o.max_range_m = a.max_range;
@@ -223,9 +228,14 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
 
 // The pairs of consecutive sweeps of every log: <sweep name>.npy / .png under --out / --render (a subfolder per
 // scene of a nuScenes dataroot).
-std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs& a) {
+std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs& a, const GlobalOptions& global) {
   std::vector<PairJob> jobs;
   for (const NamedLog& l : logs) {
+    // --ego-motion odometry: the sequence odometry's poses, shared by the log's jobs.
+    std::shared_ptr<const std::vector<Eigen::Matrix4d>> poses;
+    if (a.ego_motion == "odometry") {
+      poses = std::make_shared<const std::vector<Eigen::Matrix4d>>(log_odometry(l, a.odometry, a.deskew, 0, global));
+    }
     const fs::path out = a.output.empty() ? fs::path() : fs::path(a.output) / l.name;
     const fs::path pictures = a.render.empty() ? fs::path() : fs::path(a.render) / l.name;
     const fs::path pseudo = a.pseudo_labels.empty() ? fs::path() : fs::path(a.pseudo_labels) / l.name;
@@ -234,7 +244,15 @@ std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs
     if (!pseudo.empty()) fs::create_directories(pseudo);
     for (std::int64_t i = 0; i < l.log.num_pairs(); ++i) {
       const std::string& name = l.log.sweeps()[static_cast<std::size_t>(i)].name;
-      jobs.push_back({[&log = l.log, i] { return log.pair(i); }, out.empty() ? "" : (out / (name + ".npy")).string(),
+      jobs.push_back({[&log = l.log, i, poses] {
+                        core::FramePair pair = log.pair(i);
+                        if (poses) {
+                          const auto k = static_cast<std::size_t>(i);
+                          pair.ego_motion = (*poses)[k + 1].inverse() * (*poses)[k];
+                        }
+                        return pair;
+                      },
+                      out.empty() ? "" : (out / (name + ".npy")).string(),
                       pictures.empty() ? "" : (pictures / (name + ".png")).string(),
                       l.name.empty() ? name : l.name + "/" + name,
                       pseudo.empty() ? "" : (pseudo / (name + ".npz")).string()});
@@ -291,7 +309,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (a.model.empty()) {
     if (options.ego.source == registration::EgoMotion::kNone) {
       throw CLI::ValidationError("--model",
-                                 "give a model, or --ego-motion icp|poses for the rigid flow without a network");
+                                 "give a model, or --ego-motion icp|poses|odometry for the rigid flow without a network");
     }
     if (infer::uses_test_time(refine.method)) {
       throw CLI::ValidationError("--refine", to_string(refine.method) + " fine-tunes the network: it needs --model");
@@ -308,13 +326,19 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (batch) {
     // A driving log, or a folder of pair files: one output per pair in --out (a folder).
     if (auto logs = open_logs(a.inputs[0], a.format, a.scene, read)) {
-      infer_pairs(log_jobs(*logs, a), model, global, options, refine, a.view);
+      infer_pairs(log_jobs(*logs, a, global), model, global, options, refine, a.view);
     } else {
+      if (a.ego_motion == "odometry") {
+        throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over pair files");
+      }
       infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine, a.view);
     }
     return;
   }
   if (!a.format.empty()) throw CLI::ValidationError("--format", "applies to a log folder, not to " + a.inputs[0]);
+  if (a.ego_motion == "odometry") {
+    throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over one pair");
+  }
   if (!a.output.empty() && !ends_with(a.output, ".npy") && !ends_with(a.output, ".ply")) {
     // Before the network runs, so that a mistyped name costs nothing.
     throw core::FileError(a.output, "output must end in .npy (flow [N1,3]) or .ply");
@@ -411,9 +435,12 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--ego-motion", a->ego_motion,
                   "Ego-motion compensation before the network: none (the paper's setting), icp (ICP of the "
-                  "non-ground points) or poses (the poses stored in the pair file); the output is the full flow")
-      ->check(CLI::IsMember({"none", "icp", "poses"}))
+                  "non-ground points), poses (the poses stored in the pair file or log) or odometry (a driving "
+                  "log's sequence odometry: each sweep registered onto a local map of the sweeps before it); the "
+                  "output is the full flow")
+      ->check(CLI::IsMember({"none", "icp", "poses", "odometry"}))
       ->capture_default_str();
+  add_odometry_options(cmd, a->deskew, a->odometry);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   add_network_domain_options(cmd, a->max_range, a->fov);

@@ -205,8 +205,9 @@ GroundRemoval parse_ground_removal(const std::string& text, const std::string& k
   if (text == "none") return GroundRemoval::kNone;
   if (text == "height") return GroundRemoval::kHeight;
   if (text == "ransac") return GroundRemoval::kRansac;
-  if (text == "labels") return GroundRemoval::kLabels;
-  throw core::ConfigError(key, "unknown ground removal '" + text + "' (expected none, height, ransac or labels)");
+  // "map": the Argoverse 2 challenge's ground (the map raster's), which Argoverse 2 logs and exports carry as labels.
+  if (text == "labels" || text == "map") return GroundRemoval::kLabels;
+  throw core::ConfigError(key, "unknown ground removal '" + text + "' (expected none, height, ransac, labels or map)");
 }
 
 std::string to_string(GroundRemoval method) {

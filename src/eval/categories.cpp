@@ -1,5 +1,6 @@
 #include "sceneflow/eval/categories.hpp"
 
+#include "sceneflow/io/av2_categories.hpp"
 #include "sceneflow/sim/world.hpp"
 
 namespace sceneflow::eval {
@@ -15,25 +16,7 @@ std::string to_string(MetaClass c) {
   return "?";
 }
 
-const std::vector<std::string>& av2_category_names() {
-  static const std::vector<std::string> kNames = {
-      "ANIMAL",         "ARTICULATED_BUS",
-      "BICYCLE",        "BICYCLIST",
-      "BOLLARD",        "BOX_TRUCK",
-      "BUS",            "CONSTRUCTION_BARREL",
-      "CONSTRUCTION_CONE", "DOG",
-      "LARGE_VEHICLE",  "MESSAGE_BOARD_TRAILER",
-      "MOBILE_PEDESTRIAN_CROSSING_SIGN", "MOTORCYCLE",
-      "MOTORCYCLIST",   "OFFICIAL_SIGNALER",
-      "PEDESTRIAN",     "RAILED_VEHICLE",
-      "REGULAR_VEHICLE", "SCHOOL_BUS",
-      "SIGN",           "STOP_SIGN",
-      "STROLLER",       "TRAFFIC_LIGHT_TRAILER",
-      "TRUCK",          "TRUCK_CAB",
-      "VEHICULAR_TRAILER", "WHEELCHAIR",
-      "WHEELED_DEVICE", "WHEELED_RIDER"};
-  return kNames;
-}
+const std::vector<std::string>& av2_category_names() { return io::av2_category_names(); }
 
 std::optional<MetaClass> av2_meta_class(std::int32_t category) {
   if (category == -1) return MetaClass::kBackground;

@@ -3,6 +3,7 @@
 set(SCENEFLOW_IO_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/arrays.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/atomic_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/av2_categories.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/av2_flow_export.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/av2_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cloud_file.cpp

@@ -4,12 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <system_error>
 #include <unordered_map>
 
 #include "finite_rows.hpp"
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/io/av2_categories.hpp"
+#include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/feather.hpp"
+#include "sceneflow/io/npy.hpp"
 #include "sweep_log_detail.hpp"
 #include "text_scanner.hpp"
 
@@ -75,7 +79,10 @@ std::unique_ptr<LogAnnotations> read_annotations(const fs::path& path) {
   const std::vector<double> length = table.numbers("length_m"), width = table.numbers("width_m"),
                             height = table.numbers("height_m");
   const PoseColumns poses(table);
+  const std::vector<std::string> categories =
+      table.has_column("category") ? table.strings("category") : std::vector<std::string>(times.size());
   auto annotations = std::make_unique<LogAnnotations>();
+  annotations->has_categories = table.has_column("category");
   std::unordered_map<std::string, std::int32_t> track_index;
   for (std::size_t i = 0; i < times.size(); ++i) {
     const double dims[] = {length[i], width[i], height[i]};
@@ -87,6 +94,8 @@ std::unique_ptr<LogAnnotations> read_annotations(const fs::path& path) {
     const auto [it, added] = track_index.emplace(tracks[i], static_cast<std::int32_t>(track_index.size() + 1));
     Cuboid cuboid;
     cuboid.track = it->second;
+    const std::int32_t category = av2_category_index(categories[i]);
+    cuboid.category = category >= 0 ? category : -2;
     cuboid.size = Eigen::Vector3d(length[i], width[i], height[i]);
     cuboid.ego_from_box = poses.pose(i, name);
     annotations->by_time[times[i]].push_back(cuboid);
@@ -143,11 +152,88 @@ Av2Index read_av2_index(const std::string& directory) {
   const fs::path annotation_path = dir / "annotations.feather";
   if (is_file(annotation_path)) {
     index.annotations = read_annotations(annotation_path);
+    index.annotations->has_cuboids = true;
   } else {
     index.notes.push_back("no annotations.feather: the pairs have no ground truth");
   }
-  index.notes.push_back("ground is not labeled (the map's ground-height raster is not read): use --ground ransac");
+  std::optional<GroundRaster> raster = read_ground_raster((dir / "map").string());
+  if (raster) {
+    if (!index.annotations) index.annotations = std::make_unique<LogAnnotations>();
+    index.annotations->ground = std::move(raster);
+  } else {
+    index.notes.push_back("no map/*_ground_height_surface____*.npy: ground is not labeled, use --ground ransac");
+  }
   return index;
+}
+
+std::vector<std::int32_t> GroundRaster::ground(const core::Points& points, const Eigen::Matrix4d& city_from_ego,
+                                               double threshold) const {
+  std::vector<std::int32_t> out(static_cast<std::size_t>(points.rows()), 0);
+  const Eigen::Matrix3d r = city_from_ego.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = city_from_ego.topRightCorner<3, 1>();
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d city = r * points.row(i).transpose().cast<double>() + t;
+    const Eigen::Vector2d pixel = scale * (rotation * city.head<2>() + translation);
+    // Truncated to the pixel, as the Argoverse 2 map API indexes its raster.
+    if (!(pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() < static_cast<double>(cols) &&
+          pixel.y() < static_cast<double>(rows))) {
+      continue;
+    }
+    const auto row = static_cast<std::int64_t>(pixel.y()), col = static_cast<std::int64_t>(pixel.x());
+    const float height = heights[static_cast<std::size_t>(row * cols + col)];
+    if (std::isfinite(height) && std::abs(city.z() - height) <= threshold) out[static_cast<std::size_t>(i)] = 1;
+  }
+  return out;
+}
+
+std::optional<GroundRaster> read_ground_raster(const std::string& map_dir) {
+  std::error_code ec;
+  if (!fs::is_directory(map_dir, ec)) return std::nullopt;
+  fs::path raster_path, sim2_path;
+  for (const auto& entry : fs::directory_iterator(map_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find("_ground_height_surface____") != std::string::npos && entry.path().extension() == ".npy") {
+      raster_path = entry.path();
+    }
+    const std::string suffix = "___img_Sim2_city.json";
+    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      sim2_path = entry.path();
+    }
+  }
+  if (raster_path.empty()) return std::nullopt;
+  if (sim2_path.empty()) {
+    throw core::FileError(raster_path.string(), "has no *___img_Sim2_city.json beside it to place it in the city");
+  }
+  GroundRaster g;
+  const NpyArray a = read_npy(raster_path.string());
+  if (a.shape.size() != 2 || !is_floating(a.dtype)) {
+    throw core::FileError(raster_path.string(), "expected a 2-D float raster of ground heights, got " +
+                                                    dtype_name(a.dtype) + " " + std::to_string(a.shape.size()) + "-D");
+  }
+  g.rows = a.shape[0];
+  g.cols = a.shape[1];
+  g.heights = a.to_float32();
+  const std::vector<std::uint8_t> bytes = read_file_bytes(sim2_path.string());
+  const nlohmann::json j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
+  const auto numbers = [&](const char* key, std::size_t n) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_array() || j[key].size() != n) {
+      throw core::FileError(sim2_path.string(), std::string("needs \"") + key + "\" as " + std::to_string(n) + " numbers");
+    }
+    std::vector<double> v;
+    for (const auto& x : j[key]) {
+      if (!x.is_number()) throw core::FileError(sim2_path.string(), std::string("\"") + key + "\" holds a non-number");
+      v.push_back(x.get<double>());
+    }
+    return v;
+  };
+  const std::vector<double> rot = numbers("R", 4), shift = numbers("t", 2);
+  if (!j.contains("s") || !j["s"].is_number() || !(j["s"].get<double>() > 0)) {
+    throw core::FileError(sim2_path.string(), "needs a positive scale \"s\"");
+  }
+  g.rotation << rot[0], rot[1], rot[2], rot[3];
+  g.translation << shift[0], shift[1];
+  g.scale = j["s"].get<double>();
+  return g;
 }
 
 core::PointCloud read_av2_sweep(const std::string& path, const ReadOptions& options) {
@@ -176,7 +262,7 @@ void label_from_cuboids(const LogAnnotations& annotations, std::int64_t t1, std:
   const Eigen::Matrix4d ego = *pair.ego_motion;
   core::Points flow(n, 3);
   std::vector<std::int32_t> valid(static_cast<std::size_t>(n), 1), foreground(static_cast<std::size_t>(n), 0),
-      object(static_cast<std::size_t>(n), 0);
+      object(static_cast<std::size_t>(n), 0), category(static_cast<std::size_t>(n), -1);
   static const std::vector<Cuboid> kNone;
   const auto at1 = annotations.by_time.find(t1);
   const auto at2 = annotations.by_time.find(t2);
@@ -187,10 +273,12 @@ void label_from_cuboids(const LogAnnotations& annotations, std::int64_t t1, std:
     Eigen::Vector3d half;
     std::optional<Eigen::Matrix4d> motion;  // frame-1 ego coordinates -> frame-2 ego coordinates of its points
     std::int32_t track;
+    std::int32_t category;
   };
   std::vector<Box> boxes;
   for (const Cuboid& c : boxes1) {
-    Box b{inverse_rigid(c.ego_from_box), 0.5 * (c.size.array() + kCuboidExpansion).matrix(), std::nullopt, c.track};
+    Box b{inverse_rigid(c.ego_from_box), 0.5 * (c.size.array() + kCuboidExpansion).matrix(), std::nullopt, c.track,
+          c.category};
     for (const Cuboid& later : boxes2) {
       if (later.track == c.track) b.motion = later.ego_from_box * b.box_from_ego;
     }
@@ -205,6 +293,7 @@ void label_from_cuboids(const LogAnnotations& annotations, std::int64_t t1, std:
       const auto k = static_cast<std::size_t>(i);
       foreground[k] = 1;
       object[k] = b.track;
+      category[k] = b.category;
       if (b.motion) {
         moved = b.motion->topLeftCorner<3, 3>() * p + b.motion->topRightCorner<3, 1>();
       } else {
@@ -218,6 +307,7 @@ void label_from_cuboids(const LogAnnotations& annotations, std::int64_t t1, std:
   pair.labels["valid"] = std::move(valid);
   pair.labels["foreground"] = std::move(foreground);
   pair.labels["object_id"] = std::move(object);
+  if (annotations.has_categories) pair.labels["av2_category"] = std::move(category);
 }
 
 }  // namespace sceneflow::io::detail

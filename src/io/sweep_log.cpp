@@ -577,8 +577,12 @@ core::FramePair SweepLog::pair(std::int64_t i) const {
     const std::uint64_t ns = static_cast<std::uint64_t>(*b.timestamp_ns) - static_cast<std::uint64_t>(*a.timestamp_ns);
     pair.dt = static_cast<double>(ns) * 1e-9;
   }
-  if (annotations_ && a.timestamp_ns && b.timestamp_ns && pair.ego_motion) {
+  if (annotations_ && annotations_->has_cuboids && a.timestamp_ns && b.timestamp_ns && pair.ego_motion) {
     detail::label_from_cuboids(*annotations_, *a.timestamp_ns, *b.timestamp_ns, pair);
+  }
+  if (annotations_ && annotations_->ground && a.pose && b.pose) {
+    pair.labels["ground"] = annotations_->ground->ground(pair.pos1, *a.pose);
+    pair.labels2["ground"] = annotations_->ground->ground(pair.pos2, *b.pose);
   }
   return pair;
 }

@@ -129,7 +129,7 @@ core::Points deskew(const core::Points& points, const std::vector<double>& times
 
 Odometry::Odometry(OdometryOptions options) : options_(options), map_(std::make_unique<VoxelMap>()) {
   if (!(options_.voxel_size > 0) || !(options_.max_range > options_.min_range) || options_.min_range < 0 ||
-      options_.max_points_per_voxel < 1 || !(options_.initial_threshold > 0) || options_.max_iterations < 1) {
+      options_.max_points_per_voxel < 1 || !(options_.source_voxel > 0) || !(options_.initial_threshold > 0) || options_.max_iterations < 1) {
     throw core::Error("odometry: voxel size, ranges, points per voxel, threshold or iterations out of range");
   }
   map_->size = options_.voxel_size;
@@ -166,7 +166,7 @@ OdometryStep Odometry::register_sweep(const core::Points& sweep) {
     if (std::isfinite(r) && r >= options_.min_range && r <= options_.max_range) cropped.push_back(p);
   }
   const std::vector<Eigen::Vector3d> frame = downsample(cropped, 0.5 * options_.voxel_size);
-  const std::vector<Eigen::Vector3d> source = downsample(frame, 1.5 * options_.voxel_size);
+  const std::vector<Eigen::Vector3d> source = downsample(frame, options_.source_voxel * options_.voxel_size);
 
   OdometryStep step;
   step.source_points = static_cast<std::int64_t>(source.size());

@@ -10,6 +10,7 @@
 
 #include "io_test_support.hpp"
 #include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/npy.hpp"
 #include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/raw_sweeps.hpp"
 
@@ -427,6 +428,52 @@ TEST(SweepLog, Av2LogGivesPosesAndCuboidFlow) {
   EXPECT_EQ(pair.labels.at("valid"), (std::vector<std::int32_t>{1, 1, 1, 1, 1, 0}));  // the pedestrian's track ends
   EXPECT_EQ(pair.labels.at("foreground"), (std::vector<std::int32_t>{0, 1, 1, 1, 0, 1}));
   EXPECT_EQ(pair.labels.at("object_id"), (std::vector<std::int32_t>{0, 1, 1, 1, 0, 2}));
+  // REGULAR_VEHICLE and PEDESTRIAN are categories 18 and 16 of the alphabetical list; -1 outside every cuboid.
+  EXPECT_EQ(pair.labels.at("av2_category"), (std::vector<std::int32_t>{-1, 18, 18, 18, -1, 16}));
+}
+
+// With its map folder, an Argoverse 2 log labels the ground as the challenge does: points within 0.3 m of the
+// raster's height at their city position (pixel = s·(R·xy + t)); off the raster, or on a NaN pixel, not ground.
+TEST(SweepLog, Av2MapRasterLabelsTheGround) {
+  testing::TempDir dir;
+  const fs::path log_dir = fs::path(dir.path()) / "log";
+  fs::copy(fs::path(SCENEFLOW_IO_DATA_DIR) / "av2-log", log_dir, fs::copy_options::recursive);
+  const SweepLog plain(log_dir.string(), LogFormat::kAv2);
+  const core::FramePair before = plain.pair(0);
+  EXPECT_EQ(before.labels.count("ground"), 0u);
+  const Eigen::Matrix4d pose0 = *plain.sweeps()[0].pose;
+
+  // A 2 m raster (s = 0.5) over the city square [80, 140) x [30, 90): pixel (col, row) = 0.5 * (x - 80, y - 30).
+  const double level = pose0(2, 3) + before.pos1(0, 2);  // the height of frame 1's first point
+  const int side = 30;
+  std::vector<float> heights(side * side, static_cast<float>(level));
+  const Eigen::Vector3d nan_at = pose0.topLeftCorner<3, 3>() * before.pos1.row(2).transpose().cast<double>() +
+                                 pose0.topRightCorner<3, 1>();
+  const auto pixel_of = [&](const Eigen::Vector3d& city) {
+    return static_cast<int>(0.5 * (city.y() - 30)) * side + static_cast<int>(0.5 * (city.x() - 80));
+  };
+  heights[static_cast<std::size_t>(pixel_of(nan_at))] = std::nanf("");
+  fs::create_directories(log_dir / "map");
+  write_npy((log_dir / "map" / "log_ground_height_surface____PIT.npy").string(),
+            NpyArray::from_vector(heights, {side, side}));
+  testing::write_text((log_dir / "map" / "log___img_Sim2_city.json").string(),
+                      R"({"R": [1.0, 0.0, 0.0, 1.0], "t": [-80.0, -30.0], "s": 0.5})");
+  const SweepLog log(log_dir.string(), LogFormat::kAv2);
+  const core::FramePair pair = log.pair(0);
+  const std::vector<std::int32_t>& ground = pair.labels.at("ground");
+  ASSERT_EQ(ground.size(), static_cast<std::size_t>(pair.pos1.rows()));
+  for (Eigen::Index i = 0; i < pair.pos1.rows(); ++i) {
+    const Eigen::Vector3d city =
+        pose0.topLeftCorner<3, 3>() * pair.pos1.row(i).transpose().cast<double>() + pose0.topRightCorner<3, 1>();
+    const bool on_raster = city.x() >= 80 && city.x() < 140 && city.y() >= 30 && city.y() < 90;
+    const bool expected = on_raster && pixel_of(city) != pixel_of(nan_at) && std::abs(city.z() - level) <= 0.3;
+    EXPECT_EQ(ground[static_cast<std::size_t>(i)], expected ? 1 : 0) << "point " << i;
+  }
+  EXPECT_EQ(ground[0], 1);
+  EXPECT_EQ(pair.labels2.at("ground").size(), static_cast<std::size_t>(pair.pos2.rows()));
+
+  testing::write_text((log_dir / "map" / "log___img_Sim2_city.json").string(), R"({"R": [1.0, 0.0], "s": 0.5})");
+  EXPECT_FILE_ERROR(SweepLog(log_dir.string(), LogFormat::kAv2), "img_Sim2_city.json", "\"R\" as 4 numbers");
 }
 
 TEST(SweepLog, Av2LogWithoutPosesOrAnnotationsSaysSo) {

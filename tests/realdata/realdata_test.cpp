@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "sceneflow/eval/evaluate.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/npy.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/io/sweep_log.hpp"
 
@@ -145,6 +147,38 @@ TEST(RealData, EvalMeasuresAnUnlabeledKittiDriveWithoutLabels) {
   const double icp = j["methods"][1]["label_free"]["next_sweep_m"].get<double>();
   EXPECT_LT(icp, 0.75 * zero) << out;
   EXPECT_EQ(j["methods"][0]["label_free"]["cycle_m"].get<double>(), 0.0);  // zero flow is consistent, and wrong
+}
+
+// infer with the sequence odometry on the 22-sweep drive, which its README describes as a straight road at about
+// 0.8 m a sweep: every pair gets a flow, and the static world moves towards the sensor by about that much.
+TEST(RealData, InferWithOdometryFollowsTheStraightDrive) {
+  REALDATA_OR_SKIP(dir, "kitti-raw-22-sweeps");
+  const std::string out = ::testing::TempDir() + "/sceneflow_realdata_odometry";
+  fs::remove_all(out);
+  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " infer " + dir +
+                              " --format sweeps --ground ransac --ego-motion odometry -o " + out + " 2>&1";
+  std::FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string log;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) log += buffer;
+  ASSERT_EQ(pclose(pipe), 0) << log;
+  EXPECT_NE(log.find("odometry: 22 sweeps"), std::string::npos) << log;
+  std::vector<double> forward;
+  for (int i = 0; i < 21; ++i) {
+    const std::string name = std::string(10 - std::to_string(i).size(), '0') + std::to_string(i);
+    const io::NpyArray flow = io::read_npy(out + "/" + name + ".npy");
+    ASSERT_EQ(flow.shape.size(), 2u) << name;
+    const std::vector<float> v = flow.to_float32();
+    std::vector<float> x;
+    for (std::size_t k = 0; k < v.size(); k += 3) x.push_back(v[k]);
+    std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2), x.end());
+    forward.push_back(-x[x.size() / 2]);
+  }
+  for (double f : forward) {
+    EXPECT_GT(f, 0.6);
+    EXPECT_LT(f, 1.0);
+  }
 }
 
 }  // namespace

@@ -78,7 +78,8 @@ class SweepLog {
   std::int64_t num_pairs() const { return size() - 1; }
   /// Pair i: sweep i as pos1, sweep i + 1 as pos2, the ego motion from the poses and Δt from the timestamps
   /// when known, and for annotated Argoverse 2 logs the ground-truth flow with labels "valid" (0 where the
-  /// point's track is missing at t + 1), "foreground" and "object_id".
+  /// point's track is missing at t + 1), "foreground", "object_id" and, where the cuboids name their category,
+  /// "av2_category" (av2_categories.hpp; -1 outside every cuboid, -2 for an unknown category).
   core::FramePair pair(std::int64_t i) const;
 
  private:

@@ -3,7 +3,7 @@
 /// registered onto a local map of the sweeps before it rather than onto its predecessor alone.
 ///
 ///   prediction   the last relative motion again (constant velocity);
-///   source       the sweep cropped to [min_range, max_range], one point per voxel of 1.5·voxel_size;
+///   source       the sweep cropped to [min_range, max_range], one point per voxel of source_voxel·voxel_size;
 ///   registration robust point-to-plane ICP onto the map (icp.hpp) from the prediction, its correspondence limit
 ///                shrinking from 3σ to final_distance; σ is adaptive: the RMS of how far the prediction was off on
 ///                the sweeps so far that moved more than min_motion (KISS-ICP Eq. 7–8), initial_threshold before.
@@ -27,6 +27,7 @@ namespace sceneflow::registration {
 
 struct OdometryOptions {
   double voxel_size = 1.0;         ///< m, of the map's voxels (KISS-ICP: max_range / 100)
+  double source_voxel = 1.5;       ///< the registered points: one per voxel of this many voxel_size
   double max_range = 100.0;        ///< m
   double min_range = 2.0;          ///< m: the sensor's own vehicle and mount
   int max_points_per_voxel = 20;
