@@ -283,6 +283,13 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "keeps the ego motion unsearched (0: no limit; needs --ego-motion)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--cluster-split-depth", refine.clusters.split_depth,
+                  "--refine clusters: a cluster whose motion leaves a tenth of it more than 0.3 m from frame 2 is "
+                  "clustered again at half the linking distance, its parts refined on their own and kept where "
+                  "they move otherwise (touching objects: a car passing a parked one); at most this many times "
+                  "(0: never, the default; 2 helps on real KITTI sweeps and costs static points on simulated ones)")
+      ->check(CLI::Range(0, 4))
+      ->capture_default_str();
   cmd->add_option("--cluster-min-constraint", refine.clusters.min_constraint,
                   "--refine clusters: keep a cluster's own motion only where its surfaces constrain its departure "
                   "from the ego motion: mean (n·d)² over its normals n, d that departure's direction, at least this "

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <optional>
 #include <tuple>
@@ -264,7 +265,9 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     ++local.clusters;
     local.points_refined += static_cast<std::int64_t>(rows.size());
   };
-  for (const auto& rows : members) {
+  // One cluster's motion (`rows` of pos1), then, where it leaves a part of the cluster unexplained, its parts'.
+  const std::function<void(const std::vector<std::int64_t>&, double, int)> refine_cluster =
+      [&](const std::vector<std::int64_t>& rows, double radius, int depth) {
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
     const core::Points at_ego = ego_motion ? ego_motion->apply(source) : core::Points();
@@ -277,7 +280,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       ++local.ego_kept;
       local.still_by_estimate += by_estimate ? 1 : 0;
       local.still_by_extent += by_extent ? 1 : 0;
-      continue;
+      return;
     }
     const RigidMotion fit = fit_rigid_motion(source, moved);
     RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
@@ -326,11 +329,48 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
         ++local.unconstrained;
       }
     }
+    // Touching objects: where this motion leaves a part of the cluster far from frame 2, the cluster is
+    // clustered again at half the distance and the parts are refined on their own; the parts' motions are kept
+    // where they depart from this one (by split_gain on average), else the cluster keeps its one motion.
+    if (depth < options.split_depth && static_cast<std::int64_t>(rows.size()) >= 2 * options.min_cluster_points) {
+      const double d2 = options.split_distance * options.split_distance;
+      std::size_t unexplained = 0;
+      for (Eigen::Index i = 0; i < placed.rows(); ++i) unexplained += target.nearest(placed.row(i).data()).dist2 > d2 ? 1 : 0;
+      const double share = static_cast<double>(unexplained) / static_cast<double>(rows.size());
+      const std::vector<std::int32_t> parts =
+          share >= options.split_fraction
+              ? euclidean_clusters(source, 0.5 * radius, std::max<std::int64_t>(3, options.min_cluster_points))
+              : std::vector<std::int32_t>{};
+      const std::int32_t n_parts = parts.empty() ? 0 : *std::max_element(parts.begin(), parts.end()) + 1;
+      if (n_parts > 1) {
+        const ClusterRefinementStats before = local;
+        const core::Points whole = placed - source;
+        std::vector<std::vector<std::int64_t>> part_rows(static_cast<std::size_t>(n_parts));
+        for (std::size_t k = 0; k < parts.size(); ++k) {
+          if (parts[k] >= 0) {
+            part_rows[static_cast<std::size_t>(parts[k])].push_back(rows[k]);
+          } else {
+            refined.row(rows[k]) = whole.row(static_cast<Eigen::Index>(k));  // in no part: the cluster's motion
+          }
+        }
+        for (const auto& part : part_rows) refine_cluster(part, 0.5 * radius, depth + 1);
+        double departure = 0;
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+          departure += (refined.row(rows[k]) - whole.row(static_cast<Eigen::Index>(k))).norm();
+        }
+        if (departure / static_cast<double>(rows.size()) > options.split_gain) {
+          ++local.split;
+          return;
+        }
+        local = before;  // the parts move as the whole does: one motion it is
+      }
+    }
     assign(rows, source, placed);
     local.icp_chosen += use_icp ? 1 : 0;
     local.hypothesis_chosen += use_icp && from_hypothesis ? 1 : 0;
     local.ego_kept += chosen == ego_motion ? 1 : 0;
-  }
+  };
+  for (const auto& rows : members) refine_cluster(rows, options.cluster_radius, 0);
   if (stats) *stats = local;
   return refined;
 }

@@ -321,6 +321,37 @@ TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoCluster
   EXPECT_GT((local.topRows(1500) - truth_car).rowwise().norm().mean(), 0.5);
 }
 
+TEST(ClusterRefinement, SplitsACarDrivingPastAParkedOneIntoTwoMotions) {
+  // A car driving 0.7 m along its length past a parked car 0.8 m beside it: at the 1.25 m linkage the two are
+  // one cluster, and one motion explains neither. Frame 2 samples both afresh.
+  const Eigen::Vector3f parked_lo(-2.f, 1.f, 0.2f), parked_hi(2.f, 2.8f, 1.5f);
+  const Eigen::Vector3f moving_lo(-2.f, -1.6f, 0.2f), moving_hi(2.f, 0.2f, 1.5f);
+  const RigidMotion drive = test::yaw_motion(0.f, Eigen::Vector3f(0.7f, 0.f, 0.f));
+  const core::Points parked1 = box_surface(parked_lo, parked_hi, 1500, 11), moving1 = box_surface(moving_lo, moving_hi, 1500, 12);
+  core::Points pos1(3000, 3), pos2(3000, 3);
+  pos1 << parked1, moving1;
+  pos2 << box_surface(parked_lo, parked_hi, 1500, 13), drive.apply(box_surface(moving_lo, moving_hi, 1500, 14));
+  const std::vector<std::int32_t> linked = euclidean_clusters(pos1, 1.25, 10);
+  ASSERT_EQ(*std::max_element(linked.begin(), linked.end()), 0);
+  const core::Points zero = core::Points::Zero(3000, 3);
+  const RigidMotion ego;
+  const core::Points truth = drive.apply(moving1) - moving1;
+
+  ClusterRefinementOptions options;
+  options.split_depth = 2;
+  ClusterRefinementStats stats;
+  const core::Points refined = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_GE(stats.split, 1);
+  EXPECT_LT((refined.bottomRows(1500) - truth).rowwise().norm().mean(), 0.05);
+  EXPECT_LT(refined.topRows(1500).rowwise().norm().mean(), 0.02);
+
+  options.split_depth = 0;  // one motion for both: one of the two cars is wrong by its whole motion
+  const core::Points merged = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  const double moving_error = (merged.bottomRows(1500) - truth).rowwise().norm().mean();
+  const double parked_error = merged.topRows(1500).rowwise().norm().mean();
+  EXPECT_GT(std::max(moving_error, parked_error), 0.3);
+}
+
 TEST(ClusterRefinement, KeepsPointsOutsideClustersAndRejectsMismatchedSizes) {
   // Two isolated points (too small to form a cluster) keep their flow; an empty frame 2 changes nothing.
   core::Points pos1(2, 3), flow(2, 3);

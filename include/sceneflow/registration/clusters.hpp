@@ -57,6 +57,20 @@ struct ClusterRefinementOptions {
   /// side seen along its length (a parked car beside the sensor, a wall) does not constrain a slide along it, and
   /// since the sampling of a sweep moves with the sensor, ICP slides it that way.
   double min_constraint = 0.0;
+  /// Touching objects: a cluster whose chosen motion leaves at least `split_fraction` of its points farther than
+  /// `split_distance` (m) from frame 2 is clustered again at half the linking distance and each part refined on
+  /// its own; the parts' motions are kept where they depart from the cluster's by more than `split_gain` (m) on
+  /// average over its points, else the cluster keeps its one motion. Up to `split_depth` times (0: never). A car
+  /// driving past a parked one or along a wall is linked to it at 1.25 m, and one motion explains neither; seen
+  /// side-on, the moving car's sides still lie on frame 2's, so only its ends (a tenth of the cluster) are far.
+  /// Off by default: at depth 2 it cut the label-free distance on the held-out real KITTI drive (0.0719 →
+  /// 0.0690 m) and the bucketed normalized EPE on the kitti-like test (0.325 → 0.284), but raised that split's
+  /// EPE3D (0.0197 → 0.0221: parts of static structure get motions of their own) and changed nothing on the
+  /// real Argoverse 2 pair (docs/results.md).
+  int split_depth = 0;
+  double split_fraction = 0.1;
+  double split_distance = 0.3;
+  double split_gain = 0.1;
 };
 
 struct ClusterRefinementStats {
@@ -68,6 +82,7 @@ struct ClusterRefinementStats {
   std::int64_t unconstrained = 0;      ///< of those, whose searched motion min_constraint rejected
   std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
   std::int64_t points_refined = 0;     ///< points in refined clusters
+  std::int64_t split = 0;              ///< clusters split into parts (split_depth)
 };
 
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
