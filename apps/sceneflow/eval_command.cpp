@@ -421,7 +421,10 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"clusters",
              {c.search_radius, c.cluster_radius, c.min_cluster_points, c.icp_ratio,
               registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint, c.split_depth}},
-            {"rigid", {r.surface_distance, r.flow_distance}}}}};
+            {"rigid", {r.surface_distance, r.flow_distance}},
+            {"odometry", {a.deskew, a.odometry.voxel_size, a.odometry.source_voxel, a.odometry.max_range}},
+            {"label_free", {a.label_free, a.cycle, a.cap}},
+            {"stride", a.stride}}}};
 }
 
 void run_eval(const EvalArgs& a, const GlobalOptions& global) {
@@ -692,7 +695,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
 }  // namespace
 
 void add_eval_command(CLI::App& app, const GlobalOptions& global) {
-  auto* cmd = app.add_subcommand("eval", "Scene-flow metrics of models and baselines over a labeled dataset");
+  auto* cmd = app.add_subcommand(
+      "eval", "Scene-flow metrics of models and baselines over a dataset or a driving log (label-free without labels)");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("dataset", a->dataset,
                   "Folder of .npz pair files (or a nuscenes-like split with ground_truth/ folders), or a driving log "

@@ -1,5 +1,6 @@
 #include "sceneflow/eval/label_free.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -82,12 +83,7 @@ core::FramePair reversed_pair(const core::FramePair& pair) {
   r.color2 = pair.color1;
   r.labels = pair.labels2;
   r.labels2 = pair.labels;
-  if (pair.ego_motion) {
-    Eigen::Matrix4d inverse = Eigen::Matrix4d::Identity();
-    inverse.topLeftCorner<3, 3>() = pair.ego_motion->topLeftCorner<3, 3>().transpose();
-    inverse.topRightCorner<3, 1>() = -inverse.topLeftCorner<3, 3>() * pair.ego_motion->topRightCorner<3, 1>();
-    r.ego_motion = inverse;
-  }
+  if (pair.ego_motion) r.ego_motion = pair.ego_motion->inverse();
   r.dt = pair.dt;
   return r;
 }

@@ -1,6 +1,7 @@
 #include "sceneflow/registration/odometry.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -42,13 +43,6 @@ std::vector<Eigen::Vector3d> downsample(const std::vector<Eigen::Vector3d>& poin
     if (first.emplace(key_of(p, size), out.size()).second) out.push_back(p);
   }
   return out;
-}
-
-Eigen::Matrix4d inverse_of(const Eigen::Matrix4d& m) {
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = m.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -inv.topLeftCorner<3, 3>() * m.topRightCorner<3, 1>();
-  return inv;
 }
 
 Eigen::Vector3d apply(const Eigen::Matrix4d& m, const Eigen::Vector3d& p) {
@@ -154,7 +148,7 @@ core::Points Odometry::map_points() const {
 OdometryStep Odometry::register_sweep(const core::Points& sweep) {
   const Eigen::Matrix4d last = poses_.empty() ? Eigen::Matrix4d::Identity() : poses_.back();
   const Eigen::Matrix4d velocity =
-      poses_.size() >= 2 ? Eigen::Matrix4d(inverse_of(poses_[poses_.size() - 2]) * last) : Eigen::Matrix4d::Identity();
+      poses_.size() >= 2 ? Eigen::Matrix4d(poses_[poses_.size() - 2].inverse() * last) : Eigen::Matrix4d::Identity();
   const Eigen::Matrix4d initial = last * velocity;
 
   const core::Points points = options_.deskew && poses_.size() >= 2 ? deskew(sweep, azimuth_times(sweep), velocity) : sweep;
@@ -195,10 +189,10 @@ OdometryStep Odometry::register_sweep(const core::Points& sweep) {
       if (target.nearest(moved.row(i).data()).dist2 <= icp.final_distance * icp.final_distance) ++step.correspondences;
     }
     // The adaptive threshold learns how far the constant-velocity prediction was off, from sweeps that moved.
-    const Eigen::Matrix4d deviation = inverse_of(initial) * pose;
+    const Eigen::Matrix4d deviation = initial.inverse() * pose;
     const double theta = Eigen::AngleAxisd(Eigen::Matrix3d(deviation.topLeftCorner<3, 3>())).angle();
     const double error = deviation.topRightCorner<3, 1>().norm() + 2.0 * options_.max_range * std::sin(theta / 2.0);
-    if ((inverse_of(last) * pose).topRightCorner<3, 1>().norm() > options_.min_motion) deviations2_.push_back(error * error);
+    if ((last.inverse() * pose).topRightCorner<3, 1>().norm() > options_.min_motion) deviations2_.push_back(error * error);
   }
   step.pose = pose;
   poses_.push_back(pose);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 #include "sceneflow/eval/bucketed.hpp"
 #include "sceneflow/eval/evaluate.hpp"
@@ -41,6 +42,16 @@ bool required() {
     if (required()) FAIL() << "real data missing: " << var << " (SCENEFLOW_REQUIRE_REALDATA=1)";           \
     GTEST_SKIP() << "real data absent: " << var << " (set SCENEFLOW_REALDATA to the folder of real sweeps)"; \
   }
+
+// Runs a shell command; its exit status and what it printed (stdout and stderr).
+std::pair<int, std::string> run(const std::string& command) {
+  std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return {-1, "popen failed"};
+  std::string out;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+  return {pclose(pipe), out};
+}
 
 TEST(RealData, Av2ValPairReadsAsItsReadmeDescribes) {
   REALDATA_OR_SKIP(path, "av2-val-pair/pair.npz");
@@ -110,14 +121,9 @@ TEST(RealData, Av2SweepsReadAsNpy) {
 // The CLI scores the pair file as it is, with the challenge's metric beside the three-way EPE.
 TEST(RealData, EvalScoresTheAv2PairWithBothChallengeMetrics) {
   REALDATA_OR_SKIP(dir, "av2-val-pair");
-  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " eval " + dir +
-                              " --ground labels --baseline zero --baseline stored 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
-  ASSERT_EQ(pclose(pipe), 0) << out;
+  const auto [status, out] = run(std::string(SCENEFLOW_CLI_PATH) + " eval " + dir +
+                                  " --ground labels --baseline zero --baseline stored");
+  ASSERT_EQ(status, 0) << out;
   EXPECT_NE(out.find("bucketed normalized EPE"), std::string::npos) << out;
   EXPECT_NE(out.find("stored estimate (est_flow)"), std::string::npos) << out;
   // Zero flow on an ego-compensated pair moves nothing: exactly 1 on every dynamic class.
@@ -130,15 +136,10 @@ TEST(RealData, EvalScoresTheAv2PairWithBothChallengeMetrics) {
 TEST(RealData, EvalMeasuresAnUnlabeledKittiDriveWithoutLabels) {
   REALDATA_OR_SKIP(dir, "kitti-raw-2011_09_26_drive_0005");
   const std::string json = ::testing::TempDir() + "/sceneflow_realdata_kitti.json";
-  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " eval " + dir +
-                              " --format sweeps --baseline zero --baseline icp --icp-voxel 0.3 --limit 2 --stride 50 "
-                              "--cycle --json " + json + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
-  ASSERT_EQ(pclose(pipe), 0) << out;
+  const auto [status, out] = run(std::string(SCENEFLOW_CLI_PATH) + " eval " + dir +
+                                  " --format sweeps --baseline zero --baseline icp --icp-voxel 0.3 --limit 2 "
+                                  "--stride 50 --cycle --json " + json);
+  ASSERT_EQ(status, 0) << out;
   EXPECT_NE(out.find("label-free measures only"), std::string::npos) << out;
   const std::vector<std::uint8_t> bytes = io::read_file_bytes(json);
   const nlohmann::json j = nlohmann::json::parse(bytes.begin(), bytes.end());
@@ -155,14 +156,9 @@ TEST(RealData, InferWithOdometryFollowsTheStraightDrive) {
   REALDATA_OR_SKIP(dir, "kitti-raw-22-sweeps");
   const std::string out = ::testing::TempDir() + "/sceneflow_realdata_odometry";
   fs::remove_all(out);
-  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " infer " + dir +
-                              " --format sweeps --ground ransac --ego-motion odometry -o " + out + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string log;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) log += buffer;
-  ASSERT_EQ(pclose(pipe), 0) << log;
+  const auto [status, log] = run(std::string(SCENEFLOW_CLI_PATH) + " infer " + dir +
+                                  " --format sweeps --ground ransac --ego-motion odometry -o " + out);
+  ASSERT_EQ(status, 0) << log;
   EXPECT_NE(log.find("odometry: 22 sweeps"), std::string::npos) << log;
   std::vector<double> forward;
   for (int i = 0; i < 21; ++i) {
