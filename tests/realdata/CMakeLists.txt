@@ -9,3 +9,7 @@ target_compile_definitions(test_realdata PRIVATE
   SCENEFLOW_CLI_PATH="$<TARGET_FILE:sceneflow>")
 add_dependencies(test_realdata sceneflow)
 gtest_discover_tests(test_realdata DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600 LABELS realdata)
+# scripts/real_data.sh in its smoke mode (about 25 s).
+add_test(NAME realdata.script
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_real_data_script.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/real-data)
+set_tests_properties(realdata.script PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
