@@ -162,6 +162,15 @@ struct Method {
   std::optional<infer::RefineOptions> refine;
 };
 
+// The name a table shows for a method, and the width that fits every method's (at least `minimum`).
+std::string display_name(const Method& m) { return m.kind == "model" ? short_name(m.name) : m.name; }
+
+std::size_t name_width(const std::vector<Method>& methods, std::size_t minimum) {
+  std::size_t width = minimum;
+  for (const Method& m : methods) width = std::max(width, display_name(m).size() + 1);
+  return width;
+}
+
 std::string epe_or_dash(const metrics::FlowErrorSums& s) { return s.count > 0 ? fmt::format("{:.4f}", s.epe()) : "-"; }
 
 std::string three_way_or_dash(const eval::ThreeWaySums& s) {
@@ -180,14 +189,15 @@ void print_three_way(const std::vector<Method>& methods, const std::vector<eval:
       "three-way EPE (m): |x|, |y| <= {} m (close: {} m), dynamic at >= {} m/s of own motion; FD/FS/BS = "
       "foreground dynamic / foreground static / background static, BD not scored\n",
       o.range, o.close_range, o.dynamic_speed);
-  fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8}\n", "", "3-way", "FD", "FS",
+  const std::size_t w = name_width(methods, 40);
+  fmt::print("{:<{}} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8}\n", "", w, "3-way", "FD", "FS",
              "BS", "close", "close FD", "FD pts", "FS pts", "BS pts", "BD pts", "s/pair");
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
     if (r.three_way_scenes == 0) continue;
     const eval::ThreeWaySums& f = r.three_way.full;
     const std::string name = methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
-    fmt::print("{:<40} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8.3f}\n", name,
+    fmt::print("{:<{}} {:>8} {:>8} {:>8} {:>8}   {:>8} {:>8}   {:>9} {:>9} {:>9} {:>9} {:>8.3f}\n", name, w,
                three_way_or_dash(f), epe_or_dash(f.foreground_dynamic), epe_or_dash(f.foreground_static),
                epe_or_dash(f.background_static), three_way_or_dash(r.three_way.close),
                epe_or_dash(r.three_way.close.foreground_dynamic), f.foreground_dynamic.count, f.foreground_static.count,
@@ -208,15 +218,14 @@ void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::
     return;
   }
   const auto& classes = eval::kMetaClasses;
-  const auto label = [&](std::size_t i) {
-    return methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name;
-  };
+  const auto label = [&](std::size_t i) { return display_name(methods[i]); };
+  const std::size_t w = name_width(methods, 40);
   fmt::print(
       "bucketed normalized EPE (2024 Argoverse 2 challenge): |x|, |y| < {} m; speed buckets of {} m per 0.1 s up to "
       "{} and one above; dynamic = mean over the buckets of (mean error / mean speed), static = EPE (m) below {} m "
       "per 0.1 s; 'mean dyn' averages the four foreground classes\n",
       o.range, o.bucket_width, o.max_speed, o.bucket_width);
-  fmt::print("{:<40} {:>9} |", "", "mean dyn");
+  fmt::print("{:<{}} {:>9} |", "", w, "mean dyn");
   for (std::size_t c = 1; c < classes.size(); ++c) fmt::print(" {:>14}", eval::to_string(classes[c]));
   fmt::print(" | static:");
   for (auto c : classes) fmt::print(" {:>14}", eval::to_string(c));
@@ -224,7 +233,7 @@ void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
     if (r.bucketed_scenes == 0) continue;
-    fmt::print("{:<40} {:>9} |", label(i), value_or_dash(r.bucketed.mean_dynamic()));
+    fmt::print("{:<{}} {:>9} |", label(i), w, value_or_dash(r.bucketed.mean_dynamic()));
     for (std::size_t c = 1; c < classes.size(); ++c) {
       fmt::print(" {:>14}", value_or_dash(r.bucketed.dynamic_normalized(classes[c])));
     }
@@ -234,13 +243,13 @@ void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::
   }
   fmt::print("per-class three-way EPE (m), dynamic at >= {} m per 0.1 s of own motion: dynamic / static\n",
              o.dynamic_speed);
-  fmt::print("{:<40}", "");
+  fmt::print("{:<{}}", "", w);
   for (auto c : classes) fmt::print(" {:>24}", eval::to_string(c));
   fmt::print("\n");
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
     if (r.bucketed_scenes == 0) continue;
-    fmt::print("{:<40}", label(i));
+    fmt::print("{:<{}}", label(i), w);
     for (auto c : classes) {
       fmt::print(" {:>24}", fmt::format("{} / {}", value_or_dash(r.bucketed.three_way_epe(c, true)),
                                         value_or_dash(r.bucketed.three_way_epe(c, false))));
@@ -249,7 +258,7 @@ void print_bucketed(const std::vector<Method>& methods, const std::vector<eval::
   }
   const auto first = std::find_if(results.begin(), results.end(),
                                   [](const eval::EvalResult& r) { return r.bucketed_scenes > 0; });
-  fmt::print("{:<40}", "points (dynamic) of the first");
+  fmt::print("{:<{}}", "points (dynamic) of the first", w);
   for (auto c : classes) {
     fmt::print(" {:>24}", fmt::format("{} ({})", first->bucketed.points(c), first->bucketed.dynamic_points(c)));
   }
@@ -278,7 +287,8 @@ void print_label_free(const std::vector<Method>& methods, const std::vector<eval
                             "frame 2",
                             o.static_distance)
               : "");
-  fmt::print("{:<48} {:>8}", "", "next");
+  const std::size_t w = name_width(methods, 40);
+  fmt::print("{:<{}} {:>8}", "", w, "next");
   for (std::size_t k = 0; k < edges.size(); ++k) fmt::print(" {:>10}", band(k));
   if (cycle) fmt::print(" {:>8}", "cycle");
   if (statics) fmt::print(" {:>8} {:>10}", "static", "static pts");
@@ -286,8 +296,7 @@ void print_label_free(const std::vector<Method>& methods, const std::vector<eval
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const eval::EvalResult& r = results[i];
     if (r.label_free_scenes == 0) continue;
-    fmt::print("{:<48} {:>8}", methods[i].kind == "model" ? short_name(methods[i].name) : methods[i].name,
-               value_or_dash(r.label_free.next_sweep_total().mean()));
+    fmt::print("{:<{}} {:>8}", display_name(methods[i]), w, value_or_dash(r.label_free.next_sweep_total().mean()));
     for (const eval::DistanceSums& b : r.label_free.next_sweep) fmt::print(" {:>10}", value_or_dash(b.mean()));
     if (cycle) fmt::print(" {:>8}", value_or_dash(r.label_free.cycle_total().mean()));
     if (statics) {

@@ -129,7 +129,7 @@ TEST(RealData, EvalScoresTheAv2PairWithBothChallengeMetrics) {
   // Zero flow on an ego-compensated pair moves nothing: exactly 1 on every dynamic class.
   const std::size_t zero = out.find("zero flow", out.find("bucketed normalized EPE"));
   ASSERT_NE(zero, std::string::npos) << out;
-  EXPECT_NE(out.substr(zero, 60).find("1.0000"), std::string::npos) << out.substr(zero, 200);
+  EXPECT_NE(out.substr(zero, out.find('\n', zero) - zero).find("1.0000"), std::string::npos) << out.substr(zero, 200);
 }
 
 // An unlabeled real drive gets the label-free measures, and ICP lands frame 1 nearer frame 2 than zero flow does.
