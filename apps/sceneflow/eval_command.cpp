@@ -1,7 +1,6 @@
 // `sceneflow eval`: the standard scene-flow metrics of a model (and of the zero-flow and ICP baselines) over a
 // labeled dataset, per point and per scene, all / moving / static points, three-way EPE; a table and optionally JSON.
 
-#include <Eigen/LU>
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include "sceneflow/eval/journal.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/registration/odometry.hpp"
@@ -87,7 +87,7 @@ struct PairSource {
     core::FramePair pair = logs[l].log.pair(k);
     if (!odometry.empty()) {
       const auto& poses = odometry[l];
-      pair.ego_motion = poses[static_cast<std::size_t>(k + 1)].inverse() * poses[static_cast<std::size_t>(k)];
+      pair.ego_motion = io::relative_motion(poses[static_cast<std::size_t>(k)], poses[static_cast<std::size_t>(k + 1)]);
     }
     return pair;
   }

@@ -4,7 +4,6 @@
 #include <fmt/core.h>
 
 #include <algorithm>
-#include <Eigen/LU>
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -22,6 +21,7 @@
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
 #include "sceneflow/io/pair_file.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/io/scene_flow_npz.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/allocator.hpp"
@@ -248,7 +248,7 @@ std::vector<PairJob> log_jobs(const std::vector<NamedLog>& logs, const InferArgs
                         core::FramePair pair = log.pair(i);
                         if (poses) {
                           const auto k = static_cast<std::size_t>(i);
-                          pair.ego_motion = (*poses)[k + 1].inverse() * (*poses)[k];
+                          pair.ego_motion = io::relative_motion((*poses)[k], (*poses)[k + 1]);
                         }
                         return pair;
                       },
