@@ -56,7 +56,6 @@ struct OdometryStep {
   double sigma = 0;                                     ///< m, the adaptive threshold it was registered under
   std::int64_t correspondences = 0;                     ///< source points within final_distance of the map
   std::int64_t source_points = 0;
-  int iterations = 0;
 };
 
 class Odometry {
