@@ -59,6 +59,7 @@ struct EvalArgs {
   std::uint64_t seed = 0;
   bool drop_non_finite = false;
   std::int64_t limit = 0;
+  std::int64_t first = 0;  // --first: the first pair scored (of a log, or of the sorted pair files)
   std::string format;  // --format: read the dataset as a driving log of this layout
   std::string scene;
   std::int64_t stride = 1;
@@ -122,10 +123,13 @@ PairSource open_pairs(const EvalArgs& a, const io::ReadOptions& read) {
   if (auto logs = open_logs(a.dataset, a.format, a.scene, read)) {
     source.logs = std::move(*logs);
     for (std::size_t l = 0; l < source.logs.size(); ++l) {
-      for (std::int64_t i = 0; i < source.logs[l].log.num_pairs(); i += a.stride) source.log_pairs.emplace_back(l, i);
+      for (std::int64_t i = a.first; i < source.logs[l].log.num_pairs(); i += a.stride) source.log_pairs.emplace_back(l, i);
     }
     if (a.limit > 0 && static_cast<std::int64_t>(source.log_pairs.size()) > a.limit) {
       source.log_pairs.resize(static_cast<std::size_t>(a.limit));
+    }
+    if (source.log_pairs.empty() && a.first > 0) {
+      throw CLI::ValidationError("--first", std::to_string(a.first) + " is past the last pair of " + a.dataset);
     }
     return source;
   }
@@ -134,9 +138,14 @@ PairSource open_pairs(const EvalArgs& a, const io::ReadOptions& read) {
     throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over pair files");
   }
   std::vector<std::string> files = eval::list_pair_files(a.dataset);
-  for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(a.stride)) source.files.push_back(files[i]);
+  for (auto i = static_cast<std::size_t>(a.first); i < files.size(); i += static_cast<std::size_t>(a.stride)) {
+    source.files.push_back(files[i]);
+  }
   if (a.limit > 0 && static_cast<std::int64_t>(source.files.size()) > a.limit) {
     source.files.resize(static_cast<std::size_t>(a.limit));
+  }
+  if (source.files.empty() && a.first > 0) {
+    throw CLI::ValidationError("--first", std::to_string(a.first) + " is past the last pair file of " + a.dataset);
   }
   return source;
 }
@@ -789,6 +798,10 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                 "Also print the moving points' EPE3D by how far their object moved beyond the ego motion (the "
                 "--json file always has it)");
   cmd->add_option("--limit", a->limit, "Evaluate only the first N pairs")->check(CLI::PositiveNumber);
+  cmd->add_option("--first", a->first,
+                  "Start at this pair (0-based; of each log: pair k is sweeps k and k + 1, so a drive splits into "
+                  "ranges that share no sweep)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--stride", a->stride, "Evaluate every K-th pair only (of a log or a folder of pair files)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -2,6 +2,8 @@
 
 #include <ATen/ATen.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -174,7 +176,28 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
       data.sampling == PointSampling::kPatch ? -data::centroid(out.pos1) : -data::centroid(*p1);
   data::translate(out.pos1, offset);
   data::translate(out.pos2, offset);
+  if (data.augment.enabled()) augment_example(out, data.augment, rng);
   return out;
+}
+
+void augment_example(Example& example, const AugmentConfig& augment, std::mt19937_64& rng) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double theta =
+      augment.rotate_z_deg > 0.0
+          ? std::uniform_real_distribution<double>(-augment.rotate_z_deg, augment.rotate_z_deg)(rng) * kPi / 180.0
+          : 0.0;
+  const bool mirror = augment.mirror_prob > 0.0 && std::uniform_real_distribution<double>(0.0, 1.0)(rng) < augment.mirror_prob;
+  const double scale = augment.scale_max > augment.scale_min
+                           ? std::uniform_real_distribution<double>(augment.scale_min, augment.scale_max)(rng)
+                           : augment.scale_min;
+  Eigen::Matrix3f m = Eigen::AngleAxisf(static_cast<float>(theta), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  if (mirror) m.row(1) *= -1.0F;
+  m *= static_cast<float>(scale);
+  // Row vectors: p' = p · mᵀ.
+  const Eigen::Matrix3f mt = m.transpose();
+  example.pos1 = example.pos1 * mt;
+  example.pos2 = example.pos2 * mt;
+  if (example.flow) *example.flow = *example.flow * mt;
 }
 
 std::vector<SlotPlan> training_plan(std::int64_t step, std::int64_t batch_size, const PairDataset& dataset,
@@ -254,7 +277,7 @@ std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) co
   auto pair = std::make_shared<const core::FramePair>(compensate_for_training(
       crop_for_training(remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, name),
                         data_.crop_fov_deg, name),
-      data_.ego_motion, name));
+      data_.ego_motion, name, data_.icp_voxel));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
   return pair;

@@ -128,6 +128,11 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
     const std::vector<std::string> pair_files = sorted_entries(source.path, false, ".npz");
     if (kind == SourceKind::kAuto) kind = pair_files.empty() ? SourceKind::kSequences : SourceKind::kPairs;
     const std::size_t before = dataset.entries_.size();
+    const bool ranged = source.first_sweep != 0 || source.last_sweep != -1;
+    if (kind == SourceKind::kPairs && ranged) {
+      throw core::ConfigError(key + "[" + std::to_string(s) + "].first_sweep",
+                              "a sweep range applies to sequences, and " + source.path + " holds pair files");
+    }
     if (kind == SourceKind::kPairs) {
       if (pair_files.empty()) throw core::FileError(source.path, "holds no .npz pair file");
       for (const std::string& file : pair_files) {
@@ -150,7 +155,10 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
         const io::SweepSequence sequence(folder);
         const auto& paths = sequence.paths();
         const std::vector<Eigen::Matrix4d> poses = sequence_poses(folder, sequence.size());
-        for (std::int64_t k = 0; k < sequence.num_pairs(source.stride); ++k) {
+        // Pairs (k, k + stride) with both sweeps inside first_sweep..last_sweep.
+        const std::int64_t end = source.last_sweep < 0 ? sequence.size() - 1
+                                                       : std::min(source.last_sweep, sequence.size() - 1);
+        for (std::int64_t k = source.first_sweep; k + source.stride <= end; ++k) {
           // Sweeps carry no flow, so these pairs are unlabeled whatever the source says.
           PairEntry e = make_entry(paths[static_cast<std::size_t>(k)],
                                    paths[static_cast<std::size_t>(k + source.stride)], false,
@@ -165,6 +173,11 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
       }
     }
     if (dataset.entries_.size() == before) {
+      if (ranged) {
+        throw core::FileError(source.path, "holds no pair within sweeps " + std::to_string(source.first_sweep) +
+                                               ".." + std::to_string(source.last_sweep) + " at stride " +
+                                               std::to_string(source.stride));
+      }
       throw core::FileError(source.path, "holds no pair (every sequence is shorter than the stride " +
                                              std::to_string(source.stride) + " + 1)");
     }
@@ -247,10 +260,11 @@ void PairDataset::append(const PairDataset& other) {
 }
 
 core::FramePair compensate_for_training(const core::FramePair& pair, registration::EgoMotion source,
-                                        const std::string& name) {
+                                        const std::string& name, double icp_voxel) {
   if (source == registration::EgoMotion::kNone) return pair;
   registration::EgoMotionOptions options;
   options.source = source;
+  options.icp.voxel_size = icp_voxel;
   try {
     return registration::compensate(pair, registration::estimate_ego_motion(pair, pair.pos1, pair.pos2, options));
   } catch (const core::FileError&) {

@@ -70,6 +70,8 @@ std::vector<DataSource> read_sources(const json* value, const std::string& key, 
       r.read("kind", kind);
       r.read("labels", source.labels);
       r.read("stride", source.stride);
+      r.read("first_sweep", source.first_sweep);
+      r.read("last_sweep", source.last_sweep);
       source.kind = parse_source_kind(kind, r.name("kind"));
       if (source.kind == SourceKind::kSimulate) {
         r.read("preset", source.preset);
@@ -86,6 +88,17 @@ std::vector<DataSource> read_sources(const json* value, const std::string& key, 
       }
       r.finish();
       detail::require_at_least(r.name("stride"), source.stride, 1);
+      detail::require_at_least(r.name("first_sweep"), source.first_sweep, 0);
+      detail::require_at_least(r.name("last_sweep"), source.last_sweep, -1);
+      if (source.last_sweep >= 0 && source.last_sweep < source.first_sweep + source.stride) {
+        throw core::ConfigError(r.name("last_sweep"),
+                                fmt::format("must be -1 or >= first_sweep + stride ({}), got {}",
+                                            source.first_sweep + source.stride, source.last_sweep));
+      }
+      if ((source.first_sweep != 0 || source.last_sweep != -1) && source.kind != SourceKind::kSequences &&
+          source.kind != SourceKind::kAuto) {
+        throw core::ConfigError(r.name("first_sweep"), "a sweep range applies to kind sequences only");
+      }
     } else {
       throw core::ConfigError(item_key, "expected a folder path or an object with \"path\"");
     }
@@ -114,6 +127,10 @@ json sources_to_json(const std::vector<DataSource>& sources) {
   json out = json::array();
   for (const auto& s : sources) {
     json j = {{"path", s.path}, {"kind", to_string(s.kind)}, {"labels", s.labels}, {"stride", s.stride}};
+    if (s.first_sweep != 0 || s.last_sweep != -1) {
+      j["first_sweep"] = s.first_sweep;
+      j["last_sweep"] = s.last_sweep;
+    }
     if (s.kind == SourceKind::kSimulate) {
       j["preset"] = s.preset;
       j["seed"] = s.sim_seed;
@@ -124,6 +141,31 @@ json sources_to_json(const std::vector<DataSource>& sources) {
     out.push_back(j);
   }
   return out;
+}
+
+AugmentConfig read_augment(const json& j) {
+  AugmentConfig a;
+  JsonReader r(j, "data.augment");
+  std::vector<double> scale = {a.scale_min, a.scale_max};
+  r.read("rotate_z_deg", a.rotate_z_deg);
+  r.read("mirror_prob", a.mirror_prob);
+  if (const json* value = r.get("scale")) {
+    if (!value->is_array() || value->size() != 2 || !(*value)[0].is_number() || !(*value)[1].is_number()) {
+      throw core::ConfigError("data.augment.scale", "must be [min, max] with 0 < min <= max");
+    }
+    scale = {(*value)[0].get<double>(), (*value)[1].get<double>()};
+  }
+  r.finish();
+  if (!(a.rotate_z_deg >= 0.0 && a.rotate_z_deg <= 180.0)) {
+    throw core::ConfigError("data.augment.rotate_z_deg", fmt::format("must lie in [0, 180], got {}", a.rotate_z_deg));
+  }
+  detail::require_unit_interval("data.augment.mirror_prob", a.mirror_prob);
+  if (scale.size() != 2 || !(scale[0] > 0.0 && scale[0] <= scale[1] && std::isfinite(scale[1]))) {
+    throw core::ConfigError("data.augment.scale", "must be [min, max] with 0 < min <= max");
+  }
+  a.scale_min = scale[0];
+  a.scale_max = scale[1];
+  return a;
 }
 
 DataConfig read_data(const json& j) {
@@ -154,6 +196,8 @@ DataConfig read_data(const json& j) {
   r.read("features", features);
   std::string ego = registration::to_string(d.ego_motion);
   r.read("ego_motion", ego);
+  r.read("icp_voxel", d.icp_voxel);
+  if (const json* augment = r.get("augment")) d.augment = read_augment(*augment);
   r.read("drop_non_finite", d.drop_non_finite);
   r.read("cache_size", d.cache_size);
   r.read("workers", d.workers);
@@ -185,6 +229,12 @@ DataConfig read_data(const json& j) {
   }
   detail::require_positive("data.patch_moving_min_m", d.patch_moving_min_m);
   detail::require_unit_interval("data.label_warp_share", d.label_warp_share);
+  if (!(d.icp_voxel >= 0.0 && std::isfinite(d.icp_voxel))) {
+    throw core::ConfigError("data.icp_voxel", fmt::format("must be a finite number >= 0, got {}", d.icp_voxel));
+  }
+  if (d.icp_voxel > 0.0 && d.ego_motion != registration::EgoMotion::kIcp) {
+    throw core::ConfigError("data.icp_voxel", "needs data.ego_motion \"icp\"");
+  }
   detail::require_at_least("data.cache_size", d.cache_size, 0);
   detail::require_at_least("data.workers", d.workers, 1);
   if (d.workers > 64) throw core::ConfigError("data.workers", fmt::format("must be <= 64, got {}", d.workers));
@@ -375,6 +425,11 @@ json train_config_to_json(const TrainConfig& c) {
                {"label_warp_share", c.data.label_warp_share},
                {"features", data::to_string(c.data.features)},
                {"ego_motion", registration::to_string(c.data.ego_motion)},
+               {"icp_voxel", c.data.icp_voxel},
+               {"augment",
+                {{"rotate_z_deg", c.data.augment.rotate_z_deg},
+                 {"mirror_prob", c.data.augment.mirror_prob},
+                 {"scale", {c.data.augment.scale_min, c.data.augment.scale_max}}}},
                {"drop_non_finite", c.data.drop_non_finite},
                {"cache_size", c.data.cache_size},
                {"workers", c.data.workers}};

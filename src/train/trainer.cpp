@@ -396,6 +396,7 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     DataConfig val_data = config.data;
     val_data.patch_moving_share = 0.0;
     val_data.label_warp_share = 0.0;
+    val_data.augment = AugmentConfig{};
     val_source = std::make_unique<ExampleSource>(datasets.val, val_data, 0.0);
     probe_sources(datasets.val, *val_source);
   }

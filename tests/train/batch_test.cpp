@@ -3,6 +3,8 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <set>
 
 #include "sceneflow/train/batch_loader.hpp"
@@ -44,6 +46,81 @@ TEST(PrepareExample, WindowIsTheSameConsecutiveRangeInBothFramesCentredOnFrameOn
       EXPECT_FLOAT_EQ(e.pos2(i, 1), 1.f);
     }
   }
+}
+
+// A cloud with no symmetry, and a flow, to check the similarity against.
+Example asymmetric_example() {
+  Example e;
+  e.pos1 = core::Points(5, 3);
+  e.pos1 << 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 2.f, 0.f, 0.f, 0.f, 3.f, 1.f, 1.f, 1.f;
+  e.pos2 = e.pos1.array() + 0.5f;
+  e.flow = core::Points(5, 3);
+  *e.flow << 0.1f, 0.2f, 0.3f, -0.1f, 0.f, 0.f, 0.f, 0.4f, 0.f, 0.f, 0.f, -0.2f, 0.3f, 0.3f, 0.f;
+  return e;
+}
+
+TEST(AugmentExample, IsOneSimilarityOfBothFramesAndTheFlow) {
+  AugmentConfig a;
+  a.rotate_z_deg = 180.0;
+  a.mirror_prob = 0.5;
+  a.scale_min = 0.9;
+  a.scale_max = 1.1;
+  int mirrored = 0;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    const Example before = asymmetric_example();
+    Example after = before;
+    std::mt19937_64 rng(seed);
+    augment_example(after, a, rng);
+    // Distances scale by one factor in [0.9, 1.1], the same for frame 1, frame 2 and the moved points.
+    const float s = (after.pos1.row(1) - after.pos1.row(0)).norm() / (before.pos1.row(1) - before.pos1.row(0)).norm();
+    EXPECT_GE(s, 0.9f - 1e-5f);
+    EXPECT_LE(s, 1.1f + 1e-5f);
+    const core::Points moved_before = before.pos1 + *before.flow;
+    const core::Points moved_after = after.pos1 + *after.flow;
+    for (int i = 0; i < 5; ++i) {
+      for (int j = 0; j < 5; ++j) {
+        EXPECT_NEAR((after.pos1.row(i) - after.pos2.row(j)).norm(), s * (before.pos1.row(i) - before.pos2.row(j)).norm(), 1e-4);
+        EXPECT_NEAR((moved_after.row(i) - after.pos2.row(j)).norm(),
+                    s * (moved_before.row(i) - before.pos2.row(j)).norm(), 1e-4);
+      }
+      // Rotation about z (and the mirror in y) leave heights alone, up to the scale.
+      EXPECT_NEAR(after.pos1(i, 2), s * before.pos1(i, 2), 1e-5);
+    }
+    // Orientation: the signed volume of three edges flips exactly when the example was mirrored.
+    const auto volume = [](const core::Points& p) {
+      const Eigen::Vector3f a1 = (p.row(1) - p.row(0)).transpose(), a2 = (p.row(2) - p.row(0)).transpose(),
+                            a3 = (p.row(3) - p.row(0)).transpose();
+      return a1.dot(a2.cross(a3));
+    };
+    const bool flipped = volume(after.pos1) * volume(before.pos1) < 0;
+    mirrored += flipped;
+  }
+  EXPECT_GT(mirrored, 8);
+  EXPECT_LT(mirrored, 32);
+}
+
+TEST(AugmentExample, AMirrorAloneNegatesYAndNothingDisabledDrawsOrChanges) {
+  AugmentConfig mirror;
+  mirror.mirror_prob = 1.0;
+  const Example before = asymmetric_example();
+  Example after = before;
+  std::mt19937_64 rng(3);
+  augment_example(after, mirror, rng);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_FLOAT_EQ(after.pos1(i, 0), before.pos1(i, 0));
+    EXPECT_FLOAT_EQ(after.pos1(i, 1), -before.pos1(i, 1));
+    EXPECT_FLOAT_EQ((*after.flow)(i, 1), -(*before.flow)(i, 1));
+  }
+  // The augmentation draws after the sampling: the same window, rotated (its points' spacing kept).
+  const core::FramePair pair = numbered_pair(100, 90);
+  std::mt19937_64 a(5), b(5);
+  DataConfig plain = window_config(16), rotated = window_config(16);
+  rotated.augment.rotate_z_deg = 90.0;
+  const Example e1 = prepare_example(pair, plain, false, a);
+  const Example e2 = prepare_example(pair, rotated, false, b);
+  EXPECT_NEAR(e1.pos1.row(0).norm(), e2.pos1.row(0).norm(), 1e-4);
+  EXPECT_NEAR((e1.pos1.row(15) - e1.pos1.row(0)).norm(), (e2.pos1.row(15) - e2.pos1.row(0)).norm(), 1e-4);
+  EXPECT_FALSE(e1.pos1.isApprox(e2.pos1, 1e-3f));
 }
 
 TEST(PrepareExample, AlignedWindowsAreTheEvaluationChunks) {

@@ -62,6 +62,38 @@ TEST(PairDataset, SequencesPairConsecutiveSweepsAndIgnoreTheirGroundTruth) {
   EXPECT_EQ(PairDataset::open({{dir.str("s/seq_0001/sweeps")}}, false, "data.train").size(), 3);
 }
 
+TEST(PairDataset, ASweepRangeKeepsOnlyPairsWithBothSweepsInside) {
+  const test::TempDir dir("ranged");
+  test::write_sequences(dir.path() / "s", 1, 8, 70, 2);
+  const std::string sweeps = dir.str("s/seq_0000/sweeps");
+  DataSource range{sweeps};
+  range.first_sweep = 2;
+  range.last_sweep = 5;
+  const PairDataset d = PairDataset::open({range}, false, "data.train");
+  ASSERT_EQ(d.size(), 3);  // (2,3) (3,4) (4,5)
+  EXPECT_EQ(d.entry(0).file, sweeps + "/000002.pcd.bin");
+  EXPECT_EQ(d.entry(2).second, sweeps + "/000005.pcd.bin");
+  range.stride = 2;
+  const PairDataset gap = PairDataset::open({range}, false, "data.train");
+  ASSERT_EQ(gap.size(), 2);  // (2,4) (3,5)
+  EXPECT_EQ(gap.entry(1).file, sweeps + "/000003.pcd.bin");
+  EXPECT_EQ(gap.entry(1).second, sweeps + "/000005.pcd.bin");
+  // -1 runs to the last sweep; a range past the end holds no pair and says so.
+  range.stride = 1;
+  range.first_sweep = 6;
+  range.last_sweep = -1;
+  EXPECT_EQ(PairDataset::open({range}, false, "data.train").size(), 1);  // (6,7)
+  range.first_sweep = 7;
+  EXPECT_EQ(error_of([&] { PairDataset::open({range}, false, "data.train"); }),
+            sweeps + ": holds no pair within sweeps 7..-1 at stride 1");
+  // Pair files have no sweep order to cut.
+  test::write_pairs(dir.path() / "p", 2, 70, 1);
+  DataSource files{dir.str("p")};
+  files.first_sweep = 1;
+  EXPECT_EQ(error_of([&] { PairDataset::open({files}, false, "data.train"); }).rfind("data.train[0].first_sweep:", 0),
+            0u);
+}
+
 TEST(PairDataset, MissingOrEmptyFoldersAreReportedWithTheirPath) {
   const test::TempDir dir("bad");
   std::filesystem::create_directories(dir.path() / "empty");

@@ -61,6 +61,49 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   EXPECT_EQ(once["model"]["fc"], 64);
 }
 
+TEST(TrainConfig, SweepRangesAugmentationAndTheIcpVoxelRoundTripAndAreChecked) {
+  json j = minimal();
+  j["data"]["train"] = json::array({{{"path", "/drive"}, {"kind", "sequences"}, {"stride", 2},
+                                      {"first_sweep", 3}, {"last_sweep", 40}}});
+  j["data"]["ego_motion"] = "icp";
+  j["data"]["icp_voxel"] = 0.3;
+  j["data"]["augment"] = {{"rotate_z_deg", 180.0}, {"mirror_prob", 0.5}, {"scale", {0.95, 1.05}}};
+  const TrainConfig c = train_config_from_json(j);
+  EXPECT_EQ(c.data.train[0].first_sweep, 3);
+  EXPECT_EQ(c.data.train[0].last_sweep, 40);
+  EXPECT_DOUBLE_EQ(c.data.icp_voxel, 0.3);
+  EXPECT_DOUBLE_EQ(c.data.augment.rotate_z_deg, 180.0);
+  EXPECT_DOUBLE_EQ(c.data.augment.scale_max, 1.05);
+  EXPECT_TRUE(c.data.augment.enabled());
+  EXPECT_FALSE(AugmentConfig{}.enabled());
+  const json once = train_config_to_json(c);
+  EXPECT_EQ(train_config_to_json(train_config_from_json(once)), once);
+  EXPECT_EQ(once["data"]["train"][0]["first_sweep"], 3);
+
+  json bad = j;
+  bad["data"]["augment"]["rotate_z_deg"] = 200.0;
+  EXPECT_EQ(error_of(bad).rfind("data.augment.rotate_z_deg: must lie in [0, 180]", 0), 0u) << error_of(bad);
+  bad = j;
+  bad["data"]["augment"]["scale"] = {1.1, 0.9};
+  EXPECT_EQ(error_of(bad).rfind("data.augment.scale: must be [min, max]", 0), 0u) << error_of(bad);
+  bad["data"]["augment"]["scale"] = "big";
+  EXPECT_EQ(error_of(bad).rfind("data.augment.scale:", 0), 0u) << error_of(bad);
+  bad = j;
+  bad["data"]["augment"]["shear"] = 1.0;
+  EXPECT_EQ(error_of(bad), "data.augment.shear: unknown key");
+  bad = j;
+  bad["data"]["ego_motion"] = "poses";
+  EXPECT_EQ(error_of(bad).rfind("data.icp_voxel: needs data.ego_motion \"icp\"", 0), 0u) << error_of(bad);
+  bad = j;
+  bad["data"]["train"][0]["last_sweep"] = 4;  // first 3 + stride 2 = 5 at least
+  EXPECT_EQ(error_of(bad).rfind("data.train[0].last_sweep: must be -1 or >= first_sweep + stride (5)", 0), 0u)
+      << error_of(bad);
+  bad = j;
+  bad["data"]["train"][0]["kind"] = "pairs";
+  EXPECT_EQ(error_of(bad).rfind("data.train[0].first_sweep: a sweep range applies to kind sequences only", 0), 0u)
+      << error_of(bad);
+}
+
 TEST(TrainConfig, LearningRateDecaysStepwiseDownToTheFloor) {
   OptimConfig o;
   o.lr = 1.0;

@@ -34,7 +34,12 @@ struct Example {
 /// Clouds with fewer than N points are padded by repeating indices cyclically (window) or as
 /// data::random_subsample / farthest_point_subsample pad. With data.features color the colours follow their
 /// points (core::Error when the pair has none).
+/// With data.augment enabled, the centred example is then passed through augment_example().
 Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng);
+
+/// Applies one random similarity of `augment` (see AugmentConfig) to both frames and the flow of `example`.
+/// The draws, in order: the angle (when rotate_z_deg > 0), the mirror (mirror_prob > 0), the scale (a range).
+void augment_example(Example& example, const AugmentConfig& augment, std::mt19937_64& rng);
 
 /// What one batch slot holds: a pair, the seed of its random draws and whether it may be flipped.
 struct SlotPlan {

@@ -84,8 +84,9 @@ core::FramePair remove_ground_for_training(const core::FramePair& pair, const da
                                            const std::string& name);
 
 /// Ego-motion compensation for training (data.ego_motion): frame 2 mapped into frame 1, flow replaced by the
-/// residual; `pair` is already free of ground. Errors (no poses for `poses`) name `name`.
+/// residual; `pair` is already free of ground. `icp_voxel`: IcpOptions::voxel_size for `icp`. Errors (no
+/// poses for `poses`) name `name`.
 core::FramePair compensate_for_training(const core::FramePair& pair, registration::EgoMotion source,
-                                        const std::string& name);
+                                        const std::string& name, double icp_voxel = 0.0);
 
 }  // namespace sceneflow::train

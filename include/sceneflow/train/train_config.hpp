@@ -9,7 +9,9 @@
 ///               "sim": {...}, "labels": true} for pairs simulated on demand), "ego_motion": "none",
 ///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
 ///              "window_start": "random", "window_pairing": "same", "ground": "labels", "height_threshold": -1.4,
-///              "features": "none", "drop_non_finite": false, "cache_size": 100000, "workers": 2},
+///              "features": "none", "icp_voxel": 0, "drop_non_finite": false, "cache_size": 100000, "workers": 2,
+///              "augment": {"rotate_z_deg": 0, "mirror_prob": 0, "scale": [1, 1]}},
+///             (a sequence source also takes "first_sweep": 0, "last_sweep": -1)
 ///     "model": {FlowNet3DOptions, see flownet3d_options.hpp; omit to take the --init model's options},
 ///     "init": {"zero_head": false},
 ///     "objective": {"type": "self_supervised", "supervised_loss": "squared", "w_nn": 1, "w_cycle": 1,
@@ -56,6 +58,10 @@ struct DataSource {
   /// self-supervised objective) the flow is dropped as the pair is read and never reaches training.
   bool labels = true;
   std::int64_t stride = 1;  ///< sequences: pairs (t, t + stride)
+  /// Sequences: only sweeps first_sweep..last_sweep (0-based, inclusive; -1: to the last) form pairs, so one
+  /// drive can give training, validation and test ranges that share no sweep.
+  std::int64_t first_sweep = 0;
+  std::int64_t last_sweep = -1;
   /// kSimulate: the dataset preset ("kitti-like", "nuscenes-like", "flying"), its seed, the number of
   /// scenes drawn from (each a new pair), the split they come from, and overrides of the preset's settings
   /// (the `simulate --config` keys: "world", "sensor", "dt", "crop_fov_deg", ...).
@@ -99,6 +105,20 @@ enum class WindowPairing {
 WindowPairing parse_window_pairing(const std::string& text, const std::string& key);
 std::string to_string(WindowPairing pairing);
 
+/// Augmentation of training examples (never of validation ones): one random similarity per example, applied
+/// alike to both frames and to the flow, after the points are sampled and centred:
+///   p -> s · M · Rz(θ) · p,  θ uniform in ±rotate_z_deg, M = diag(1, -1, 1) with probability mirror_prob,
+///   s uniform in [scale_min, scale_max].
+/// The sensor's own motion and every object's turn with it, so a small drive shows more motions.
+struct AugmentConfig {
+  double rotate_z_deg = 0.0;
+  double mirror_prob = 0.0;
+  double scale_min = 1.0;
+  double scale_max = 1.0;
+
+  bool enabled() const { return rotate_z_deg > 0.0 || mirror_prob > 0.0 || scale_min != 1.0 || scale_max != 1.0; }
+};
+
 struct DataConfig {
   std::vector<DataSource> train;
   /// Held-out validation scenes. Must not be a test split (a folder named "test" is refused).
@@ -131,6 +151,9 @@ struct DataConfig {
   /// Ego-motion compensation after ground removal and the crop (registration/ego_motion.hpp): the network
   /// learns the residual flow on pairs whose frame 2 is mapped into frame 1. none: the paper's setting.
   registration::EgoMotion ego_motion = registration::EgoMotion::kNone;
+  /// ego_motion "icp": register one point per voxel of this side (m; 0: every point), as `--icp-voxel`.
+  double icp_voxel = 0.0;
+  AugmentConfig augment;
   bool drop_non_finite = false;
   std::int64_t cache_size = 100000;  ///< pairs kept in memory after reading and ground removal
   std::int64_t workers = 2;          ///< threads preparing batches while the network computes
