@@ -313,6 +313,7 @@ ScheduleConfig read_schedule(const json& j) {
   r.read("log_every", s.log_every);
   r.read("val_every", s.val_every);
   r.read("checkpoint_every", s.checkpoint_every);
+  r.read("keep_every", s.keep_every);
   r.read("best_metric", best);
   r.read("val_gate_threshold", s.val_gate_threshold);
   r.finish();
@@ -321,6 +322,7 @@ ScheduleConfig read_schedule(const json& j) {
   detail::require_at_least("schedule.log_every", s.log_every, 1);
   detail::require_at_least("schedule.val_every", s.val_every, 0);
   detail::require_at_least("schedule.checkpoint_every", s.checkpoint_every, 1);
+  detail::require_at_least("schedule.keep_every", s.keep_every, 0);
   s.best_metric = parse_best_metric(best, "schedule.best_metric");
   if (!(s.val_gate_threshold >= 0.0 && s.val_gate_threshold < 1.0)) {
     throw core::ConfigError("schedule.val_gate_threshold",
@@ -463,6 +465,7 @@ json train_config_to_json(const TrainConfig& c) {
                    {"log_every", s.log_every},
                    {"val_every", s.val_every},
                    {"checkpoint_every", s.checkpoint_every},
+                   {"keep_every", s.keep_every},
                    {"best_metric", to_string(s.best_metric)},
                    {"val_gate_threshold", s.val_gate_threshold}};
   json out = {{"seed", c.seed}, {"init", {{"zero_head", c.init.zero_head}}},

@@ -92,14 +92,16 @@ void check_resume_config(const json& stored, const json& given) {
   json a = train_config_to_json(train_config_from_json(stored)), b = given;
   if (!b.contains("model")) a.erase("model");  // the stored model options stand in for a missing section
   for (json* j : {&a, &b}) {
-    for (const char* key : {"steps", "log_every", "val_every", "checkpoint_every"}) (*j)["schedule"].erase(key);
+    for (const char* key : {"steps", "log_every", "val_every", "checkpoint_every", "keep_every"}) {
+      (*j)["schedule"].erase(key);
+    }
     for (const char* key : {"workers", "cache_size"}) (*j)["data"].erase(key);
   }
   const std::string d = first_difference(a, b, "");
   if (!d.empty()) {
     throw core::ConfigError(d, fmt::format("differs from the checkpoint's config ({} there, {} here); a resumed "
                                            "run may only change schedule.steps/log_every/val_every/"
-                                           "checkpoint_every and data.workers/cache_size",
+                                           "checkpoint_every/keep_every and data.workers/cache_size",
                                            value_at(stored, d).dump(), value_at(given, d).dump()));
   }
 }
@@ -641,6 +643,9 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
       log.write(record);
     }
     if (step % config.schedule.checkpoint_every == 0 || step == last) save_state(step);
+    if (root && config.schedule.keep_every > 0 && step % config.schedule.keep_every == 0) {
+      nn::save_model(model, (dir / fmt::format("model-{}.pt", step)).string());
+    }
     summary.last_step = step;
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -84,6 +84,31 @@ TEST(Trainer, ResumedRunReproducesTheUninterruptedRunBitForBit) {
   for (std::size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(at::equal(w1[i], w2[i])) << "tensor " << i;
 }
 
+TEST(Trainer, KeepEverySavesTheModelOfThoseStepsAndAResumeMayChangeIt) {
+  const test::TempDir dir("keep_every");
+  test::write_sequences(dir.path() / "seqs", 2, 4, 80, 12);
+  json config = test::small_config(dir.str("seqs"), "self_supervised");
+  config["schedule"]["keep_every"] = 2;
+  TrainRunOptions first = run_options(dir.str("run"));
+  first.stop_at_step = 3;
+  run_training(config, first);
+  EXPECT_TRUE(fs::exists(dir.path() / "run" / "model-2.pt"));
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "model-1.pt"));
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "model-3.pt"));
+  TrainRunOptions second = run_options(dir.str("run"));
+  second.resume = true;
+  json resumed = config;
+  resumed["schedule"]["keep_every"] = 3;
+  run_training(resumed, second);
+  EXPECT_TRUE(fs::exists(dir.path() / "run" / "model-6.pt"));
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "model-4.pt"));
+  // The kept model of the last step is the run's last model.
+  const auto last = weights(dir.str("run") + "/model-last.pt");
+  const auto kept = weights(dir.str("run") + "/model-6.pt");
+  ASSERT_EQ(last.size(), kept.size());
+  for (std::size_t i = 0; i < last.size(); ++i) EXPECT_TRUE(at::equal(last[i], kept[i])) << "tensor " << i;
+}
+
 TEST(Trainer, ARunKilledBeforeItLoggedItsCheckpointLogsItWhenResumed) {
   const test::TempDir dir("resume_unlogged");
   test::write_sequences(dir.path() / "seqs", 2, 4, 80, 12);

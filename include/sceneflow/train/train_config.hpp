@@ -21,7 +21,7 @@
 ///               "lr_decay": 1, "lr_decay_every": 0, "lr_min": 0, "warmup_steps": 0,
 ///               "gate_lr_scale": 10},
 ///     "schedule": {"steps": 1000, "batch_size": 8, "log_every": 10, "val_every": 250,
-///                  "checkpoint_every": 100, "best_metric": "auto"}
+///                  "checkpoint_every": 100, "keep_every": 0, "best_metric": "auto"}
 ///   }
 
 #include <cstdint>
@@ -237,6 +237,9 @@ struct ScheduleConfig {
   std::int64_t log_every = 10;
   std::int64_t val_every = 250;         ///< 0: no validation
   std::int64_t checkpoint_every = 100;  ///< the last step is always checkpointed
+  /// Also keep the model of every keep_every-th step as model-<step>.pt (0: only model-last/-best), e.g. to score
+  /// a run's steps afterwards by measures the trainer does not compute.
+  std::int64_t keep_every = 0;
   BestMetric best_metric = BestMetric::kAuto;
   /// For a model with a motion gate: validation scores the flow as `--gate-threshold` does at inference, each
   /// point whose gate is below this getting no flow, and picks the best model by that EPE (the soft gate's is
