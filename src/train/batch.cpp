@@ -14,6 +14,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/data/features.hpp"
+#include "sceneflow/registration/point_index.hpp"
 
 namespace sceneflow::train {
 
@@ -95,11 +96,36 @@ std::int64_t moving_point_or_any(const core::Points& flow, double min_m, std::mt
   return moving[static_cast<std::size_t>(uniform_index(rng, static_cast<std::int64_t>(moving.size())))];
 }
 
+// A random point whose mark is non-zero, or any point where none is.
+std::int64_t marked_point_or_any(const std::vector<std::int32_t>& marks, std::mt19937_64& rng) {
+  Indices marked;
+  for (std::size_t i = 0; i < marks.size(); ++i) {
+    if (marks[i] != 0) marked.push_back(static_cast<std::int64_t>(i));
+  }
+  if (marked.empty()) return uniform_index(rng, static_cast<std::int64_t>(marks.size()));
+  return marked[static_cast<std::size_t>(uniform_index(rng, static_cast<std::int64_t>(marked.size())))];
+}
+
 void copy_points(const core::Points& points, float* dst) {
   std::memcpy(dst, points.data(), static_cast<std::size_t>(points.rows()) * 3 * sizeof(float));
 }
 
 }  // namespace
+
+std::vector<std::int32_t> unexplained_points(const core::Points& pos1, const core::Points& pos2, double min_m,
+                                             double max_range_m) {
+  std::vector<std::int32_t> out(static_cast<std::size_t>(pos1.rows()), 0);
+  if (pos2.rows() == 0) return out;
+  const registration::PointIndex index(pos2);
+  const double min2 = min_m * min_m, range2 = max_range_m * max_range_m;
+  for (Eigen::Index i = 0; i < pos1.rows(); ++i) {
+    const double r2 = static_cast<double>(pos1(i, 0)) * pos1(i, 0) + static_cast<double>(pos1(i, 1)) * pos1(i, 1);
+    if (r2 > range2) continue;
+    const float q[3] = {pos1(i, 0), pos1(i, 1), pos1(i, 2)};
+    out[static_cast<std::size_t>(i)] = static_cast<double>(index.nearest(q).dist2) > min2 ? 1 : 0;
+  }
+  return out;
+}
 
 Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng) {
   const core::Points* p1 = &pair.pos1;
@@ -140,8 +166,18 @@ Example prepare_example(const core::FramePair& pair, const DataConfig& data, boo
     case PointSampling::kPatch: {
       const bool on_moving = pair.flow && !flip && data.patch_moving_share > 0.0 &&
                              std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.patch_moving_share;
-      const std::int64_t seed =
-          on_moving ? moving_point_or_any(*pair.flow, data.patch_moving_min_m, rng) : uniform_index(rng, n1);
+      const auto unexplained = pair.labels.find(kUnexplainedLabel);
+      const bool on_unexplained = !pair.flow && !flip && data.patch_unexplained_share > 0.0 &&
+                                  unexplained != pair.labels.end() &&
+                                  std::uniform_real_distribution<double>(0.0, 1.0)(rng) < data.patch_unexplained_share;
+      std::int64_t seed = 0;
+      if (on_moving) {
+        seed = moving_point_or_any(*pair.flow, data.patch_moving_min_m, rng);
+      } else if (on_unexplained) {
+        seed = marked_point_or_any(unexplained->second, rng);
+      } else {
+        seed = uniform_index(rng, n1);
+      }
       const Eigen::Vector3f centre = p1->row(seed).transpose();
       idx1 = data::nearest_indices(*p1, centre, n);
       idx2 = data::nearest_indices(*p2, centre, n);
@@ -274,10 +310,15 @@ std::shared_ptr<const core::FramePair> ExampleSource::pair(std::int64_t item) co
     if (it != cache_->pairs.end()) return it->second;
   }
   const std::string name = dataset_.describe(item);
-  auto pair = std::make_shared<const core::FramePair>(compensate_for_training(
+  core::FramePair prepared = compensate_for_training(
       crop_for_training(remove_ground_for_training(dataset_.read(item, data_.drop_non_finite), data_.ground, name),
                         data_.crop_fov_deg, name),
-      data_.ego_motion, name, data_.icp_voxel));
+      data_.ego_motion, name, data_.icp_voxel);
+  if (data_.patch_unexplained_share > 0.0 && !prepared.flow) {
+    prepared.labels[kUnexplainedLabel] = unexplained_points(prepared.pos1, prepared.pos2, data_.patch_unexplained_min_m,
+                                                            data_.patch_unexplained_max_range_m);
+  }
+  auto pair = std::make_shared<const core::FramePair>(std::move(prepared));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   if (static_cast<std::int64_t>(cache_->pairs.size()) < data_.cache_size) cache_->pairs.emplace(item, pair);
   return pair;

@@ -191,6 +191,9 @@ DataConfig read_data(const json& j) {
   r.read("crop_fov_deg", d.crop_fov_deg);
   r.read("patch_moving_share", d.patch_moving_share);
   r.read("patch_moving_min_m", d.patch_moving_min_m);
+  r.read("patch_unexplained_share", d.patch_unexplained_share);
+  r.read("patch_unexplained_min_m", d.patch_unexplained_min_m);
+  r.read("patch_unexplained_max_range_m", d.patch_unexplained_max_range_m);
   r.read("label_warp_share", d.label_warp_share);
   std::string features = data::to_string(d.features);
   r.read("features", features);
@@ -228,6 +231,12 @@ DataConfig read_data(const json& j) {
     throw core::ConfigError("data.patch_moving_share", "needs data.sampling \"patch\"");
   }
   detail::require_positive("data.patch_moving_min_m", d.patch_moving_min_m);
+  detail::require_unit_interval("data.patch_unexplained_share", d.patch_unexplained_share);
+  if (d.patch_unexplained_share > 0.0 && d.sampling != PointSampling::kPatch) {
+    throw core::ConfigError("data.patch_unexplained_share", "needs data.sampling \"patch\"");
+  }
+  detail::require_positive("data.patch_unexplained_min_m", d.patch_unexplained_min_m);
+  detail::require_positive("data.patch_unexplained_max_range_m", d.patch_unexplained_max_range_m);
   detail::require_unit_interval("data.label_warp_share", d.label_warp_share);
   if (!(d.icp_voxel >= 0.0 && std::isfinite(d.icp_voxel))) {
     throw core::ConfigError("data.icp_voxel", fmt::format("must be a finite number >= 0, got {}", d.icp_voxel));
@@ -424,6 +433,9 @@ json train_config_to_json(const TrainConfig& c) {
                {"crop_fov_deg", c.data.crop_fov_deg},
                {"patch_moving_share", c.data.patch_moving_share},
                {"patch_moving_min_m", c.data.patch_moving_min_m},
+               {"patch_unexplained_share", c.data.patch_unexplained_share},
+               {"patch_unexplained_min_m", c.data.patch_unexplained_min_m},
+               {"patch_unexplained_max_range_m", c.data.patch_unexplained_max_range_m},
                {"label_warp_share", c.data.label_warp_share},
                {"features", data::to_string(c.data.features)},
                {"ego_motion", registration::to_string(c.data.ego_motion)},

@@ -397,6 +397,7 @@ TrainSummary run_training(const json& config_in, const TrainRunOptions& options)
     // Validation scores patches as the patch protocol draws them: centres uniform over the sweep.
     DataConfig val_data = config.data;
     val_data.patch_moving_share = 0.0;
+    val_data.patch_unexplained_share = 0.0;
     val_data.label_warp_share = 0.0;
     val_data.augment = AugmentConfig{};
     val_source = std::make_unique<ExampleSource>(datasets.val, val_data, 0.0);

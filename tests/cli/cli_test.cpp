@@ -548,6 +548,22 @@ std::string write_sweeps_log(const std::string& dir) {
   return dir;
 }
 
+TEST(Cli, EvalFirstStartsALogAtThatPairAndRefusesOnePastTheEnd) {
+  const std::string dir = temp_dir("eval_first");
+  const std::string log = write_sweeps_log(dir + "/log");  // 3 sweeps: pairs s0 and s1
+  const CliRun all = run("eval --format sweeps " + log + " --baseline zero --per-scene");
+  ASSERT_EQ(all.code, 0) << all.output;
+  EXPECT_NE(all.output.find("2 pairs"), std::string::npos) << all.output;
+  const CliRun second = run("eval --format sweeps " + log + " --baseline zero --per-scene --first 1");
+  ASSERT_EQ(second.code, 0) << second.output;
+  EXPECT_NE(second.output.find("1 pairs"), std::string::npos) << second.output;
+  EXPECT_NE(second.output.find("s1"), std::string::npos) << second.output;
+  EXPECT_EQ(second.output.find("s0 "), std::string::npos) << second.output;
+  const CliRun past = run("eval --format sweeps " + log + " --baseline zero --first 2");
+  EXPECT_NE(past.code, 0);
+  EXPECT_NE(past.output.find("--first: 2 is past the last pair of"), std::string::npos) << past.output;
+}
+
 TEST(Cli, InferRunsOverALogWithoutANetwork) {
   const std::string dir = temp_dir("infer_log");
   const std::string log = write_sweeps_log(dir + "/log");

@@ -123,6 +123,49 @@ TEST(AugmentExample, AMirrorAloneNegatesYAndNothingDisabledDrawsOrChanges) {
   EXPECT_FALSE(e1.pos1.isApprox(e2.pos1, 1e-3f));
 }
 
+TEST(UnexplainedPoints, MarkThePointsFarFromFrameTwoWithinRange) {
+  core::Points pos1(4, 3), pos2(3, 3);
+  pos1 << 1.f, 0.f, 0.f,   // on a frame-2 point
+      5.f, 0.f, 0.f,       // 0.3 m from one
+      10.f, 0.f, 0.f,      // 0.1 m from one
+      50.f, 0.f, 0.f;      // 2 m from one, but beyond 35 m
+  pos2 << 1.f, 0.f, 0.f, 5.3f, 0.f, 0.f, 10.1f, 0.f, 0.f;
+  EXPECT_EQ(unexplained_points(pos1, pos2, 0.25, 35.0), (std::vector<std::int32_t>{0, 1, 0, 0}));
+  EXPECT_EQ(unexplained_points(pos1, pos2, 0.05, 100.0), (std::vector<std::int32_t>{0, 1, 1, 1}));
+}
+
+TEST(PrepareExample, UnexplainedPatchesAreCentredOnAMarkedPointOfAnUnlabeledPair) {
+  // Point i of frame 1 lies at (i, i²/100, 0): after the patch is centred, the y step between its two points
+  // of lowest x, (2k + 1)/100, still tells their index k. Only point 150 is marked.
+  core::FramePair plain;
+  plain.pos1 = core::Points::Zero(200, 3);
+  for (int i = 0; i < 200; ++i) plain.pos1.row(i) << static_cast<float>(i), static_cast<float>(i * i) / 100.f, 0.f;
+  plain.pos2 = plain.pos1;
+  plain.pos2.col(2).array() += 1.f;
+  core::FramePair pair = plain;
+  pair.labels[kUnexplainedLabel] = std::vector<std::int32_t>(200, 0);
+  pair.labels[kUnexplainedLabel][150] = 1;
+  DataConfig d;
+  d.num_points = 8;
+  d.sampling = PointSampling::kPatch;
+  d.patch_unexplained_share = 1.0;
+  const auto first_index = [](const Example& e) {
+    std::vector<std::pair<float, float>> xy;
+    for (Eigen::Index i = 0; i < e.pos1.rows(); ++i) xy.emplace_back(e.pos1(i, 0), e.pos1(i, 1));
+    std::sort(xy.begin(), xy.end());
+    return std::lround(((xy[1].second - xy[0].second) * 100.f - 1.f) / 2.f);
+  };
+  std::set<long> plain_starts;
+  for (std::uint64_t seed = 0; seed < 30; ++seed) {
+    std::mt19937_64 a(seed), b(seed), c(seed);
+    EXPECT_NEAR(first_index(prepare_example(pair, d, false, a)), 150, 8) << seed;
+    plain_starts.insert(first_index(prepare_example(plain, d, false, b)));
+    // A flipped pair is centred anywhere too (its frame 1 is the pair's frame 2).
+    EXPECT_NO_THROW(prepare_example(pair, d, true, c));
+  }
+  EXPECT_GT(*plain_starts.rbegin() - *plain_starts.begin(), 50);
+}
+
 TEST(PrepareExample, AlignedWindowsAreTheEvaluationChunks) {
   const core::FramePair pair = numbered_pair(70, 80);
   std::set<int> starts;

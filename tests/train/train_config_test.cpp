@@ -99,6 +99,12 @@ TEST(TrainConfig, SweepRangesAugmentationAndTheIcpVoxelRoundTripAndAreChecked) {
   EXPECT_EQ(error_of(bad).rfind("data.train[0].last_sweep: must be -1 or >= first_sweep + stride (5)", 0), 0u)
       << error_of(bad);
   bad = j;
+  bad["data"]["patch_unexplained_share"] = 0.5;  // the sampling is still "window"
+  EXPECT_EQ(error_of(bad).rfind("data.patch_unexplained_share: needs data.sampling \"patch\"", 0), 0u) << error_of(bad);
+  bad["data"]["sampling"] = "patch";
+  bad["data"]["patch_unexplained_min_m"] = 0.0;
+  EXPECT_EQ(error_of(bad).rfind("data.patch_unexplained_min_m:", 0), 0u) << error_of(bad);
+  bad = j;
   bad["data"]["train"][0]["kind"] = "pairs";
   EXPECT_EQ(error_of(bad).rfind("data.train[0].first_sweep: a sweep range applies to kind sequences only", 0), 0u)
       << error_of(bad);

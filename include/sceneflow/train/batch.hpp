@@ -34,6 +34,15 @@ struct Example {
 /// Clouds with fewer than N points are padded by repeating indices cyclically (window) or as
 /// data::random_subsample / farthest_point_subsample pad. With data.features color the colours follow their
 /// points (core::Error when the pair has none).
+/// The frame-1 label ExampleSource adds to an unlabeled pair for data.patch_unexplained_share: 1 on the points
+/// unexplained_points() marks.
+inline constexpr const char* kUnexplainedLabel = "unexplained";
+
+/// 1 for each point of `pos1` [N,3] farther than `min_m` from its nearest point of `pos2` and within
+/// `max_range_m` of the sensor horizontally, else 0.
+std::vector<std::int32_t> unexplained_points(const core::Points& pos1, const core::Points& pos2, double min_m,
+                                             double max_range_m);
+
 /// With data.augment enabled, the centred example is then passed through augment_example().
 Example prepare_example(const core::FramePair& pair, const DataConfig& data, bool flip, std::mt19937_64& rng);
 

@@ -134,6 +134,14 @@ struct DataConfig {
   /// fill about one patch in eight of a kitti-like scene).
   double patch_moving_share = 0.0;
   double patch_moving_min_m = 0.05;
+  /// With sampling "patch" on an unlabeled pair, the label-free counterpart: the share of unflipped patches
+  /// centred on a frame-1 point that the pair leaves unexplained, one farther than patch_unexplained_min_m
+  /// from frame 2's nearest point (after the ego-motion stage, so mostly moving objects; also occlusion edges)
+  /// and within patch_unexplained_max_range_m horizontally (sparse far points are far from everything). Such
+  /// points are few, so without it most patches hold only static structure that the ego motion already explains.
+  double patch_unexplained_share = 0.0;
+  double patch_unexplained_min_m = 0.25;
+  double patch_unexplained_max_range_m = 35.0;
   /// The share of labeled, unflipped training examples whose frame-1 points are moved by a random fraction a
   /// (uniform in [0, 1), one per example) of their flow, the target being the rest, (1 − a)·flow: the input the
   /// later passes of a multi-pass inference (infer/eval --passes) see, frame 1 brought part of the way. 0: none.
