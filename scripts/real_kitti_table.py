@@ -3,10 +3,11 @@
 22-sweep drive) of the simulated-world networks before and after self-supervised fine-tuning on real sweeps,
 beside zero flow, ICP, the odometry and the network-free refinement. Seeds give mean +- standard error.
 
-    scripts/real_kitti_table.py BEFORE_DIR RUNS_DIR > table.md
+    scripts/real_kitti_table.py BEFORE_DIR RUNS_DIR [VARIANT_DIR] > table.md
 
 BEFORE_DIR holds test-0005-before.json and test-22-before.json (the baselines and the models before fine-tuning);
-RUNS_DIR the runs <init>-s<seed>/label-free/test-{0005,22}.json of scripts/real_kitti_test.sh."""
+RUNS_DIR the runs <init>-s<seed>/label-free/test-{0005,22}.json of scripts/real_kitti_test.sh; VARIANT_DIR the same
+for the recipe with label-free moving-centred patches (data.patch_unexplained_share 0.5)."""
 import glob
 import json
 import math
@@ -14,6 +15,7 @@ import os
 import sys
 
 before_dir, runs_dir = sys.argv[1], sys.argv[2]
+variant_dir = sys.argv[3] if len(sys.argv) > 3 else None
 sets = ["0005", "22"]
 
 
@@ -40,7 +42,7 @@ def fmt(values):
         return f"{values[0]:.4f}"
     mean = sum(values) / len(values)
     se = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1) / len(values))
-    return f"{mean:.4f} ± {se:.4f}"
+    return f"{mean:.4f} ± {se:.5f}"
 
 
 rows = []
@@ -61,16 +63,24 @@ for label, start in [("zero flow", "zero flow"), ("ICP (voxel 0.3 m)", "ICP rigi
 
 inits = {"p8": ("models/flownet3d-kitti-residual-label-free.pt", "simulated label-free (p8)"),
          "gate": ("models/flownet3d-kitti-residual-gate.pt", "simulated supervised (gate)")}
+def finished(folder, init):
+    runs = sorted(glob.glob(os.path.join(folder, f"{init}-s*", "label-free", "test-0005.json")))
+    return [os.path.dirname(r) for r in runs if os.path.exists(os.path.join(os.path.dirname(r), "test-22.json"))]
+
+
 for init, (path, label) in inits.items():
-    runs = sorted(glob.glob(os.path.join(runs_dir, f"{init}-s*", "label-free", "test-0005.json")))
-    runs = [os.path.dirname(r) for r in runs if os.path.exists(os.path.join(os.path.dirname(r), "test-22.json"))]
+    recipes = [("real self-supervised", finished(runs_dir, init))]
+    if variant_dir:
+        recipes.append(("real self-supervised, moving-centred patches", finished(variant_dir, init)))
     for clusters in (False, True):
         suffix = " + clusters" if clusters else ""
         row(f"{label}, no fine-tuning{suffix}", {s: [find(before[s], path, clusters)] for s in sets})
-        if runs:
+        for recipe, runs in recipes:
+            if not runs:
+                continue
             per_set = {s: [find(measures(os.path.join(r, f"test-{s}.json")), "runs/", clusters) for r in runs]
                        for s in sets}
-            row(f"{label} + real self-supervised, {len(runs)} seeds{suffix}", per_set)
+            row(f"{label} + {recipe}, {len(runs)} seeds{suffix}", per_set)
 
 print("| method (ego motion: voxel ICP) | 0005 next | 0005 static | 22-sweep next | 22-sweep static |")
 print("| --- | --- | --- | --- | --- |")
