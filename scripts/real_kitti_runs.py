@@ -12,7 +12,8 @@ print("| run | init | seed | steps | compute (min) | chosen step | validation ne
 print("| --- | --- | --- | --- | --- | --- | --- |")
 curves = {}
 for run in runs:
-    name = os.path.basename(run.rstrip("/"))
+    base = os.path.basename(run.rstrip("/"))
+    name = os.path.basename(os.path.dirname(run.rstrip("/"))) + "/" + base  # runs of two recipes share names
     config = json.load(open(os.path.join(run, "config.json")))
     seconds, last = 0.0, 0
     for line in open(os.path.join(run, "log.jsonl")):
@@ -29,7 +30,7 @@ for run in runs:
     row = next((v for v in vals if v["model"].split(" [")[0] == chosen), None)
     step = row["step"] if row else "–"
     there = f"{row['next']:.4f} / {row['static']:.4f}" if row else "–"
-    print(f"| {name} | {name.split('-s')[0]} | {config['seed']} | {config['schedule']['steps']} | "
+    print(f"| {name} | {base.split('-s')[0]} | {config['seed']} | {config['schedule']['steps']} | "
           f"{seconds / 60:.1f} | {step} | {there} |")
 print()
 steps = sorted({v["step"] for vals in curves.values() for v in vals})
