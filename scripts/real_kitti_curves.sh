@@ -15,7 +15,7 @@ for run in "$@"; do
   models=()
   steps=()
   if [[ -n ${SCENEFLOW_INIT_MODEL:-} ]]; then models+=(-m "$SCENEFLOW_INIT_MODEL"); steps+=(0); fi
-  for m in $(ls "$run"/model-[0-9]*.pt | sort -t- -k2 -n); do
+  for m in $(ls "$run"/model-[0-9]*.pt | sort -V); do
     models+=(-m "$m")
     s=${m##*model-}
     steps+=("${s%.pt}")

@@ -128,8 +128,7 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
     const std::vector<std::string> pair_files = sorted_entries(source.path, false, ".npz");
     if (kind == SourceKind::kAuto) kind = pair_files.empty() ? SourceKind::kSequences : SourceKind::kPairs;
     const std::size_t before = dataset.entries_.size();
-    const bool ranged = source.first_sweep != 0 || source.last_sweep != -1;
-    if (kind == SourceKind::kPairs && ranged) {
+    if (kind == SourceKind::kPairs && source.has_sweep_range()) {
       throw core::ConfigError(key + "[" + std::to_string(s) + "].first_sweep",
                               "a sweep range applies to sequences, and " + source.path + " holds pair files");
     }
@@ -173,7 +172,7 @@ PairDataset PairDataset::open(const std::vector<DataSource>& sources, bool use_l
       }
     }
     if (dataset.entries_.size() == before) {
-      if (ranged) {
+      if (source.has_sweep_range()) {
         throw core::FileError(source.path, "holds no pair within sweeps " + std::to_string(source.first_sweep) +
                                                ".." + std::to_string(source.last_sweep) + " at stride " +
                                                std::to_string(source.stride));

@@ -95,8 +95,7 @@ std::vector<DataSource> read_sources(const json* value, const std::string& key, 
                                 fmt::format("must be -1 or >= first_sweep + stride ({}), got {}",
                                             source.first_sweep + source.stride, source.last_sweep));
       }
-      if ((source.first_sweep != 0 || source.last_sweep != -1) && source.kind != SourceKind::kSequences &&
-          source.kind != SourceKind::kAuto) {
+      if (source.has_sweep_range() && source.kind != SourceKind::kSequences && source.kind != SourceKind::kAuto) {
         throw core::ConfigError(r.name("first_sweep"), "a sweep range applies to kind sequences only");
       }
     } else {
@@ -127,7 +126,7 @@ json sources_to_json(const std::vector<DataSource>& sources) {
   json out = json::array();
   for (const auto& s : sources) {
     json j = {{"path", s.path}, {"kind", to_string(s.kind)}, {"labels", s.labels}, {"stride", s.stride}};
-    if (s.first_sweep != 0 || s.last_sweep != -1) {
+    if (s.has_sweep_range()) {
       j["first_sweep"] = s.first_sweep;
       j["last_sweep"] = s.last_sweep;
     }

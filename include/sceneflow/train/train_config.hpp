@@ -62,6 +62,8 @@ struct DataSource {
   /// drive can give training, validation and test ranges that share no sweep.
   std::int64_t first_sweep = 0;
   std::int64_t last_sweep = -1;
+  /// Whether first_sweep / last_sweep cut the sequence.
+  bool has_sweep_range() const { return first_sweep != 0 || last_sweep != -1; }
   /// kSimulate: the dataset preset ("kitti-like", "nuscenes-like", "flying"), its seed, the number of
   /// scenes drawn from (each a new pair), the split they come from, and overrides of the preset's settings
   /// (the `simulate --config` keys: "world", "sensor", "dt", "crop_fov_deg", ...).
