@@ -144,6 +144,18 @@ void add_odometry_options(CLI::App* cmd, std::string& deskew, registration::Odom
       ->capture_default_str();
 }
 
+void add_deskew_flow_options(CLI::App* cmd, bool& deskew_flow, double& sweep_rate) {
+  cmd->add_flag("--deskew-flow", deskew_flow,
+                "Estimate the flow between deskewed frames, for sweeps that are not motion-compensated (raw KITTI, "
+                "rolling-shutter simulated sweeps): each method's own ego motion (ICP, poses or odometry) deskews "
+                "both frames to their mid-sweep instants, and the flow is reported for the points as recorded; "
+                "methods without an ego motion see the sweeps as recorded");
+  cmd->add_option("--sweep-rate", sweep_rate,
+                  "--deskew-flow: the sensor's sweeps per second, which tells how many sweeps a pair spans (Hz)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
 std::vector<Eigen::Matrix4d> log_odometry(const NamedLog& l, registration::OdometryOptions o, const std::string& deskew,
                                           std::int64_t sweeps, const GlobalOptions& global) {
   const io::SweepLog& log = l.log;

@@ -84,6 +84,9 @@ std::optional<std::vector<NamedLog>> open_logs(const std::string& directory, con
 /// --deskew, --odometry-voxel and --odometry-max-range: the sequence odometry of --ego-motion odometry.
 void add_odometry_options(CLI::App* cmd, std::string& deskew, registration::OdometryOptions& odometry);
 
+/// --deskew-flow and --sweep-rate: the flow pipeline on deskewed frames (infer/deskew.hpp).
+void add_deskew_flow_options(CLI::App* cmd, bool& deskew_flow, double& sweep_rate);
+
 /// The odometry's world-from-sensor pose of each of the first `sweeps` sweeps of `log` (all when 0), deskewing
 /// them when `deskew` is "on", or "auto" and the log is KITTI (raw sweeps). Prints its time and fit to stderr.
 std::vector<Eigen::Matrix4d> log_odometry(const NamedLog& log, registration::OdometryOptions options,

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/eval/evaluate.hpp"
 #include "sceneflow/eval/journal.hpp"
+#include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/io/poses.hpp"
@@ -67,6 +69,8 @@ struct EvalArgs {
   bool cycle = false;
   float cap = 1.0f;
   std::string deskew = "auto";
+  bool deskew_flow = false;
+  double sweep_rate = 10.0;
   bool odometry_wanted = false;  // derived: --ego-motion odometry or --baseline odometry
   registration::OdometryOptions odometry;
 };
@@ -160,6 +164,9 @@ std::string short_name(const std::string& path) {
 // motion, the same network fine-tuned on the pair (tto), a baseline.
 struct Stage {
   eval::Predictor predictor;
+  // --deskew-flow: the ego motion the stage deskews its pairs by (none: the stage knows no sensor motion, and
+  // sees the sweeps as recorded).
+  registration::EgoMotion deskew_by = registration::EgoMotion::kNone;
 };
 
 // A scored method: a stage's prediction, optionally refined by the rigid and clusters steps. Its time per pair is the
@@ -441,6 +448,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
               registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint, c.split_depth}},
             {"rigid", {r.surface_distance, r.flow_distance}},
             {"odometry", {a.deskew, a.odometry.voxel_size, a.odometry.source_voxel, a.odometry.max_range}},
+            {"deskew_flow", {a.deskew_flow, a.sweep_rate}},
             {"label_free", {a.label_free, a.cycle, a.cap}},
             {"stride", a.stride}}}};
 }
@@ -482,8 +490,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     infer::InferenceOptions options;
   };
   std::vector<ModelVariant> variants;  // for the refinements that fine-tune the network
-  const auto add = [&](std::string name, std::string kind, eval::Predictor predictor) {
-    stages.push_back({std::move(predictor)});
+  const auto add = [&](std::string name, std::string kind, eval::Predictor predictor,
+                       registration::EgoMotion deskew_by = registration::EgoMotion::kNone) {
+    stages.push_back({std::move(predictor), a.deskew_flow ? deskew_by : registration::EgoMotion::kNone});
     methods.push_back({std::move(name), std::move(kind), stages.size() - 1, std::nullopt});
   };
   for (const std::string& path : a.models) {
@@ -498,7 +507,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       infer::InferenceOptions options = inference;
       // The odometry's motion is handed to each pair as its poses' (PairSource::read).
       options.ego.source = registration::parse_ego_motion(ego == "odometry" ? "poses" : ego, "--ego-motion");
-      add(ego == "none" ? path : path + " [ego " + ego + "]", "model", eval::model_predictor(model, options));
+      add(ego == "none" ? path : path + " [ego " + ego + "]", "model", eval::model_predictor(model, options),
+          options.ego.source);
       variants.push_back({methods.size() - 1, model, options});
     }
   }
@@ -506,7 +516,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     if (b == "zero") {
       add("zero flow", "zero", eval::zero_flow_predictor(ground));
     } else if (b == "icp") {
-      add("ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp));
+      add("ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp), registration::EgoMotion::kIcp);
     } else if (b == "mean-flow") {
       const std::string from = mean_flow_source(a);
       const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
@@ -516,15 +526,18 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     } else if (b == "odometry") {
       registration::EgoMotionOptions ego;
       ego.source = registration::EgoMotion::kPoses;
-      add("odometry rigid", "odometry", [ground, ego](const core::FramePair& pair) {
-        return infer::predict_rigid(pair, ground, ego);
-      });
+      add(
+          "odometry rigid", "odometry",
+          [ground, ego](const core::FramePair& pair) { return infer::predict_rigid(pair, ground, ego); },
+          registration::EgoMotion::kPoses);
     } else if (b == "stored") {
       add("stored estimate (est_flow)", "stored", eval::stored_flow_predictor(ground, "est_flow"));
     } else if (b == "oracle-translation") {
-      add("oracle translation (labels)", "oracle-translation", eval::oracle_translation_predictor(ground));
+      add("oracle translation (labels)", "oracle-translation", eval::oracle_translation_predictor(ground),
+          registration::EgoMotion::kPoses);
     } else {
-      add("oracle rigid (labels)", "oracle-rigid", eval::oracle_rigid_predictor(ground, a.moving_threshold));
+      add("oracle rigid (labels)", "oracle-rigid", eval::oracle_rigid_predictor(ground, a.moving_threshold),
+          registration::EgoMotion::kPoses);
     }
   }
   // Every method under every refinement asked for; "none" keeps the method as it is. tto fine-tunes a network,
@@ -558,8 +571,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
         if (!tto_stage[i]) {
           stages.push_back(
               {[model = variant->model, options = variant->options, tto = refine.tto](const core::FramePair& pair) {
-                return infer::predict_flow_test_time(model, pair, options, tto);
-              }});
+                 return infer::predict_flow_test_time(model, pair, options, tto);
+               },
+               stages[m.stage].deskew_by});
           tto_stage[i] = stages.size() - 1;
         }
         refined.push_back({name, m.kind, *tto_stage[i], after});
@@ -582,6 +596,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   out["icp_metric"] = a.icp_metric;
   out["icp_voxel"] = a.icp_voxel;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
+  out["deskew_flow"] = a.deskew_flow;
 
   // Pair by pair: each file is read once, each stage predicts once, and every method is scored on it. With a
   // journal, the pairs it already holds are taken from it and each new pair is added to it once scored.
@@ -604,11 +619,23 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
       const std::string scene = source.name(f);
       // The label-free measures' target: frame 2's non-ground points, indexed once for every method; and the
       // pair run backwards for the cycle.
+      // With --deskew-flow, p + f is a point at frame 2's mid-sweep instant, so the measures compare it with the
+      // frames deskewed by one reference motion, the same for every method: the pair's poses (or odometry), else
+      // ICP of the recorded frames. Each flow is re-based on the deskewed frame 1 (same end points).
       data::Indices keep2;
       std::optional<registration::PointIndex> next;
+      std::optional<infer::DeskewedPair> reference;
+      if (measure && a.deskew_flow) {
+        registration::EgoMotionOptions ego = inference.ego;
+        ego.source = pair.ego_motion ? registration::EgoMotion::kPoses : registration::EgoMotion::kIcp;
+        reference = infer::deskew_pair(pair, *infer::deskew_motion(pair, ground, ego),
+                                       infer::sweeps_per_pair(pair, a.sweep_rate));
+      }
+      const core::Points& measured1 = reference ? reference->pair.pos1 : pair.pos1;
+      const core::Points& measured2 = reference ? reference->pair.pos2 : pair.pos2;
       if (measure) {
         keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
-        next.emplace(core::select_rows(pair.pos2, keep2));
+        next.emplace(core::select_rows(measured2, keep2));
       }
       const std::optional<registration::RigidMotion> odometry_motion =
           source.odometry.empty() ? std::nullopt
@@ -617,21 +644,47 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
           a.cycle ? std::optional<core::FramePair>(eval::reversed_pair(pair)) : std::nullopt;
       std::vector<std::optional<infer::FlowPrediction>> made(stages.size()), made_back(stages.size());
       std::vector<double> made_seconds(stages.size(), 0.0);
+      // --deskew-flow: the pair (and the reversed one) deskewed once per ego-motion source, lazily.
+      std::map<registration::EgoMotion, infer::DeskewedPair> deskewed, deskewed_back;
+      std::map<registration::EgoMotion, double> deskew_seconds;
+      const auto deskewed_for = [&](const Stage& stage, const core::FramePair& base,
+                                    std::map<registration::EgoMotion, infer::DeskewedPair>& cache)
+          -> const infer::DeskewedPair* {
+        if (stage.deskew_by == registration::EgoMotion::kNone) return nullptr;
+        auto it = cache.find(stage.deskew_by);
+        if (it == cache.end()) {
+          const auto start = std::chrono::steady_clock::now();
+          registration::EgoMotionOptions ego = inference.ego;
+          ego.source = stage.deskew_by;
+          const registration::RigidMotion motion = *infer::deskew_motion(base, ground, ego);
+          it = cache.emplace(stage.deskew_by, infer::deskew_pair(base, motion, infer::sweeps_per_pair(base, a.sweep_rate)))
+                   .first;
+          if (&cache == &deskewed) {
+            deskew_seconds[stage.deskew_by] =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          }
+        }
+        return &it->second;
+      };
       for (std::size_t j = 0; j < methods.size(); ++j) {
         const Method& m = methods[j];
         try {
+          const Stage& stage = stages[m.stage];
+          const infer::DeskewedPair* skew = deskewed_for(stage, pair, deskewed);
+          const core::FramePair& input = skew ? skew->pair : pair;  // what the stage and the refinement see
           if (!made[m.stage]) {
             const auto start = std::chrono::steady_clock::now();
-            made[m.stage] = stages[m.stage].predictor(pair);
+            made[m.stage] = stage.predictor(input);
             made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           }
-          double spent = made_seconds[m.stage];
+          double spent = made_seconds[m.stage] + (skew ? deskew_seconds[stage.deskew_by] : 0.0);
           infer::FlowPrediction p = *made[m.stage];
           if (m.refine) {
             const auto start = std::chrono::steady_clock::now();
-            infer::refine_prediction(pair, p, ground, *m.refine);
+            infer::refine_prediction(input, p, ground, *m.refine);
             spent += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           }
+          if (skew) infer::undo_deskew(pair, *skew, p);
           eval::SceneResult result;
           if (labeled) {
             result = eval::evaluate_pair(pair, p, options, scene);
@@ -643,14 +696,18 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
             for (std::size_t i = 0; i < scored.size(); ++i) scored[i] = p.predicted[i] && !p.ground[i];
             std::optional<core::Points> backward;
             if (reversed) {
-              if (!made_back[m.stage]) made_back[m.stage] = stages[m.stage].predictor(*reversed);
+              const infer::DeskewedPair* skew_back = deskewed_for(stage, *reversed, deskewed_back);
+              const core::FramePair& input_back = skew_back ? skew_back->pair : *reversed;
+              if (!made_back[m.stage]) made_back[m.stage] = stage.predictor(input_back);
               infer::FlowPrediction b = *made_back[m.stage];
-              if (m.refine) infer::refine_prediction(*reversed, b, ground, *m.refine);
-              backward = core::select_rows(b.flow, keep2);
+              if (m.refine) infer::refine_prediction(input_back, b, ground, *m.refine);
+              if (skew_back) infer::undo_deskew(*reversed, *skew_back, b);
+              backward = core::select_rows((b.flow + pair.pos2 - measured2).eval(), keep2);
             }
             result.label_free =
-                eval::label_free_sums(pair.pos1, p.flow, scored, *next, backward ? &*backward : nullptr,
-                                      odometry_motion ? &*odometry_motion : nullptr, label_free);
+                eval::label_free_sums(measured1, (p.flow + pair.pos1 - measured1).eval(), scored, *next,
+                                      backward ? &*backward : nullptr, odometry_motion ? &*odometry_motion : nullptr,
+                                      label_free);
           }
           record.scenes.push_back(std::move(result));
           record.seconds.push_back(spent);
@@ -745,6 +802,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
                   "driving log's sequence odometry: each sweep registered onto a local map of the sweeps before it)")
       ->check(CLI::IsMember({"none", "icp", "poses", "odometry"}));
   add_odometry_options(cmd, a->deskew, a->odometry);
+  add_deskew_flow_options(cmd, a->deskew_flow, a->sweep_rate);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   cmd->add_option(

@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "render_support.hpp"
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/io/arrays.hpp"
@@ -50,6 +51,8 @@ struct InferArgs {
   std::string ground_flow = "rigid";
   std::string ego_motion = "none";
   std::string deskew = "auto";
+  bool deskew_flow = false;
+  double sweep_rate = 10.0;
   registration::OdometryOptions odometry;
   std::string icp_metric = "point-to-plane";
   double icp_voxel = 0.0;
@@ -162,12 +165,24 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   return o;
 }
 
-// The network's flow (or the rigid ego flow without a model), refined per pair when --refine asks for it.
+// --deskew-flow: the sweeps' rate when the flow is estimated between deskewed frames; empty: as recorded.
+using FlowDeskew = std::optional<double>;
+
+// The network's flow (or the rigid ego flow without a model), refined per pair when --refine asks for it; with
+// --deskew-flow, between the frames deskewed by the pipeline's own ego motion, for the points as recorded.
 infer::FlowPrediction predict(nn::FlowNet3D* model, const core::FramePair& pair, const infer::InferenceOptions& options,
-                              const infer::RefineOptions& refine) {
-  if (model != nullptr) return infer::predict_refined(*model, pair, options, refine);
-  infer::FlowPrediction p = infer::predict_rigid(pair, options.ground, options.ego);
-  infer::refine_prediction(pair, p, options.ground, refine);
+                              const infer::RefineOptions& refine, const FlowDeskew& deskew) {
+  const auto run = [&](const core::FramePair& input) {
+    if (model != nullptr) return infer::predict_refined(*model, input, options, refine);
+    infer::FlowPrediction p = infer::predict_rigid(input, options.ground, options.ego);
+    infer::refine_prediction(input, p, options.ground, refine);
+    return p;
+  };
+  if (!deskew) return run(pair);
+  const infer::DeskewedPair d =
+      infer::deskew_pair(pair, *infer::deskew_motion(pair, options.ground, options.ego), infer::sweeps_per_pair(pair, *deskew));
+  infer::FlowPrediction p = run(d.pair);
+  infer::undo_deskew(pair, d, p);
   return p;
 }
 
@@ -191,7 +206,8 @@ void write_view(const std::string& path, const std::vector<viz::ViewerFrame>& fr
 // Folder of pair files or driving log: every pair, its outputs, then one line of time per pair and peak memory,
 // and the metrics over the pairs with ground truth.
 void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const GlobalOptions& global,
-                 const infer::InferenceOptions& options, const infer::RefineOptions& refine, const std::string& view) {
+                 const infer::InferenceOptions& options, const infer::RefineOptions& refine, const FlowDeskew& deskew,
+                 const std::string& view) {
   std::optional<viz::ViewerAssets> assets;
   if (!view.empty()) assets = viewer_assets();
   std::vector<viz::ViewerFrame> frames;
@@ -202,7 +218,7 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
   ProgressDisplay progress("infer", global);
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const core::FramePair pair = jobs[i].read();
-    const infer::FlowPrediction p = predict(model, pair, options, refine);
+    const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
     if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
     if (!jobs[i].pseudo_path.empty()) io::write_kitti_sceneflow(jobs[i].pseudo_path, pseudo_labelled(pair, p));
@@ -306,6 +322,9 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
       throw CLI::ValidationError("--pseudo-labels", "'" + a.pseudo_labels + "' is the input's folder; give another");
     }
   }
+  if (a.deskew_flow && options.ego.source == registration::EgoMotion::kNone) {
+    throw CLI::ValidationError("--deskew-flow", "deskews by the pipeline's ego motion: give --ego-motion icp|poses|odometry");
+  }
   if (a.model.empty()) {
     if (options.ego.source == registration::EgoMotion::kNone) {
       throw CLI::ValidationError("--model",
@@ -315,6 +334,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
       throw CLI::ValidationError("--refine", to_string(refine.method) + " fine-tunes the network: it needs --model");
     }
   }
+  const FlowDeskew deskew = a.deskew_flow ? FlowDeskew(a.sweep_rate) : std::nullopt;
   nn::configure_allocator();
   std::optional<nn::FlowNet3D> loaded;
   if (!a.model.empty()) loaded.emplace(nn::load_model(a.model));
@@ -326,12 +346,12 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (batch) {
     // A driving log, or a folder of pair files: one output per pair in --out (a folder).
     if (auto logs = open_logs(a.inputs[0], a.format, a.scene, read)) {
-      infer_pairs(log_jobs(*logs, a, global), model, global, options, refine, a.view);
+      infer_pairs(log_jobs(*logs, a, global), model, global, options, refine, deskew, a.view);
     } else {
       if (a.ego_motion == "odometry") {
         throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over pair files");
       }
-      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine, a.view);
+      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine, deskew, a.view);
     }
     return;
   }
@@ -363,7 +383,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   std::optional<viz::ViewerAssets> assets;
   if (!a.view.empty()) assets = viewer_assets();  // a missing three.js fails before the network runs
   const auto start = std::chrono::steady_clock::now();
-  const infer::FlowPrediction p = predict(model, pair, options, refine);
+  const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::int64_t predicted = 0;
   for (auto v : p.predicted) predicted += v;
@@ -441,6 +461,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"none", "icp", "poses", "odometry"}))
       ->capture_default_str();
   add_odometry_options(cmd, a->deskew, a->odometry);
+  add_deskew_flow_options(cmd, a->deskew_flow, a->sweep_rate);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
   add_network_domain_options(cmd, a->max_range, a->fov);

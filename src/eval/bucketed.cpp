@@ -137,7 +137,7 @@ std::optional<BucketedSums> bucketed_sums(const core::FramePair& pair, const cor
   const std::size_t buckets = edges.size();  // edges.size() − 1 closed buckets and one open one
   const double dt = pair.dt && *pair.dt > 0 ? *pair.dt : options.default_dt;
   const double scale = 0.1 / dt;
-  const core::Points ego_moved = ego->apply(pair.pos1);
+  const core::Points ego_moved = static_positions(pair, *ego);
   const core::Points& truth = *pair.flow;
   BucketedSums sums(buckets);
   for (std::size_t i = 0; i < n; ++i) {

@@ -255,7 +255,7 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
         pair.ego_motion ? std::optional(registration::RigidMotion::from_matrix(*pair.ego_motion))
                         : fitted_ego_motion(pair, options.moving_threshold, &p.ground);
     if (ego) {
-      const core::Points own = *pair.flow - registration::ego_flow(pair.pos1, *ego);
+      const core::Points own = pair.pos1 + *pair.flow - static_positions(pair, *ego);
       const std::size_t bins = kObjectMotionBinEdges.size();
       std::vector<std::vector<std::uint8_t>> in_bin(bins, std::vector<std::uint8_t>(n, 0));
       for (std::size_t i = 0; i < n; ++i) {

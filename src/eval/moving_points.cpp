@@ -1,5 +1,7 @@
 #include "sceneflow/eval/moving_points.hpp"
 
+#include "sceneflow/core/error.hpp"
+#include "sceneflow/registration/odometry.hpp"
 
 namespace sceneflow::eval {
 
@@ -46,7 +48,7 @@ MovingMask moving_points(const core::FramePair& pair, float threshold, const std
   const std::optional<registration::RigidMotion> ego = fitted_ego_motion(pair, threshold, exclude);
   if (!ego) return out;
   const core::Points moved = pair.pos1 + *pair.flow;
-  const core::Points ego_moved = ego->apply(pair.pos1);
+  const core::Points ego_moved = static_positions(pair, *ego);
   out.source = MotionSource::kEgoResidual;
   out.moving.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -63,6 +65,19 @@ std::optional<registration::RigidMotion> scoring_ego_motion(const core::FramePai
   std::vector<std::uint8_t> exclude(scored.size());
   for (std::size_t i = 0; i < scored.size(); ++i) exclude[i] = scored[i] ? 0 : 1;
   return fitted_ego_motion(pair, fit_threshold, &exclude);
+}
+
+core::Points static_positions(const core::FramePair& pair, const registration::RigidMotion& ego) {
+  const auto it = pair.labels.find("time_us");
+  if (it == pair.labels.end()) return ego.apply(pair.pos1);
+  if (it->second.size() != static_cast<std::size_t>(pair.pos1.rows())) {
+    throw core::Error("the pair's time_us labels do not cover frame 1");
+  }
+  if (!pair.dt || !(*pair.dt > 0)) throw core::Error("the pair has point times (time_us) but no positive dt");
+  // registration::deskew moves a point at fraction s of the pair by (s - 0.5) of the motion over the pair.
+  std::vector<double> fractions(it->second.size());
+  for (std::size_t i = 0; i < fractions.size(); ++i) fractions[i] = 0.5 + 1e-6 * it->second[i] / *pair.dt;
+  return ego.apply(registration::deskew(pair.pos1, fractions, ego.inverse().matrix()));
 }
 
 }  // namespace sceneflow::eval

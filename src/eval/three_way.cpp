@@ -89,7 +89,7 @@ std::optional<ThreeWayResult> three_way_sums(const core::FramePair& pair, const 
 
   const std::optional<registration::RigidMotion> ego = scoring_ego_motion(pair, scored, options.fit_threshold);
   if (!ego) return std::nullopt;
-  const core::Points ego_moved = ego->apply(pair.pos1);
+  const core::Points ego_moved = static_positions(pair, *ego);
   const core::Points& truth = *pair.flow;
   const double dt = pair.dt && *pair.dt > 0 ? *pair.dt : options.default_dt;
   const double dynamic_distance = options.dynamic_speed * dt;

@@ -3,6 +3,7 @@ add_library(sceneflow_infer
   refine.cpp
   test_time.cpp
   nsfp.cpp
+  deskew.cpp
 )
 add_library(sceneflow::infer ALIAS sceneflow_infer)
 sceneflow_target_defaults(sceneflow_infer)

@@ -383,7 +383,9 @@ json write_dataset(const DatasetSpec& spec, const std::string& out_dir, const co
   } else {
     manifest["layout"] = sequences ? "nuscenes-pcd-bin sweeps + kitti-sceneflow-npz ground truth" : "kitti-sceneflow-npz";
     manifest["scan_order"] = to_string(spec.sensor.scan_order);
-    manifest["sweep_model"] = "instantaneous (no rolling shutter)";
+    manifest["sweep_model"] = spec.sensor.rolling_shutter
+                                  ? "rolling shutter (each column at its own time, points in its sensor frame)"
+                                  : "instantaneous (no rolling shutter)";
   }
   json splits = json::object();
   for (const std::string& split : spec.splits()) {

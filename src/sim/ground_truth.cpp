@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 
 #include <cmath>
+#include <optional>
 #include <fmt/core.h>
 
 #include "sceneflow/core/error.hpp"
@@ -26,19 +27,38 @@ Isometry3d point_motion(const World& world, std::int32_t object, const Isometry3
 core::Points scene_flow(const World& world, const Sweep& sweep1, const Isometry3d& world_from_sensor2, double t2) {
   const std::int64_t n = sweep1.size();
   core::Points flow(n, 3);
-  // One rigid map per object; the static ones share the ego-motion map.
-  std::vector<Isometry3d> motion(world.objects.size() + 1);
-  motion[0] = point_motion(world, -1, sweep1.world_from_sensor, sweep1.time, world_from_sensor2, t2);
-  for (std::size_t o = 0; o < world.objects.size(); ++o) {
-    motion[o + 1] = world.objects[o].trajectory.moving()
-                        ? point_motion(world, static_cast<std::int32_t>(o), sweep1.world_from_sensor, sweep1.time,
-                                       world_from_sensor2, t2)
-                        : motion[0];
-  }
-  for (std::int64_t i = 0; i < n; ++i) {
+  const auto apply = [&](std::int64_t i, const Isometry3d& m) {
     const Vector3d p = sweep1.points.row(i).transpose().cast<double>();
-    const Isometry3d& m = motion[static_cast<std::size_t>(sweep1.object[static_cast<std::size_t>(i)] + 1)];
     flow.row(i) = (m * p - p).cast<float>().transpose();
+  };
+  if (sweep1.column_world_from_sensor.empty()) {
+    // One rigid map per object; the static ones share the ego-motion map.
+    std::vector<Isometry3d> motion(world.objects.size() + 1);
+    motion[0] = point_motion(world, -1, sweep1.world_from_sensor, sweep1.time, world_from_sensor2, t2);
+    for (std::size_t o = 0; o < world.objects.size(); ++o) {
+      motion[o + 1] = world.objects[o].trajectory.moving()
+                          ? point_motion(world, static_cast<std::int32_t>(o), sweep1.world_from_sensor, sweep1.time,
+                                         world_from_sensor2, t2)
+                          : motion[0];
+    }
+    for (std::int64_t i = 0; i < n; ++i) {
+      apply(i, motion[static_cast<std::size_t>(sweep1.object[static_cast<std::size_t>(i)] + 1)]);
+    }
+    return flow;
+  }
+  // Rolling shutter: each point from its own firing time and sensor pose. The static world's map is one per
+  // column; a moving object's depends on the point's time.
+  std::vector<std::optional<Isometry3d>> static_motion(sweep1.column_world_from_sensor.size());
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const std::int32_t o = sweep1.object[k];
+    if (o >= 0 && world.objects[static_cast<std::size_t>(o)].trajectory.moving()) {
+      apply(i, point_motion(world, o, sweep1.sensor_pose_of(k), sweep1.point_time[k], world_from_sensor2, t2));
+      continue;
+    }
+    std::optional<Isometry3d>& m = static_motion[static_cast<std::size_t>(sweep1.column[k])];
+    if (!m) m = point_motion(world, -1, sweep1.sensor_pose_of(k), sweep1.point_time[k], world_from_sensor2, t2);
+    apply(i, *m);
   }
   return flow;
 }
@@ -67,11 +87,20 @@ std::vector<std::int32_t> occlusion_at(const World& world, const Sweep& sweep1, 
   const double sin_lo = std::sin(std::max(-89.9, e_lo - pad) * kDeg);
   const Vector3d origin = world_from_sensor2.translation();
   const Isometry3d sensor2_from_world = world_from_sensor2.inverse();
+  const bool rolling = !sweep1.column_world_from_sensor.empty();
 
   at::parallel_for(0, n, 1024, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t i = begin; i < end; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      const Vector3d q = world_motion[static_cast<std::size_t>(sweep1.object[k] + 1)] * sweep1.surface[k];
+      const std::int32_t o = sweep1.object[k];
+      // A rolling-shutter point was hit at its own time, so its object moves from then on.
+      const bool own_time = rolling && o >= 0 && world.objects[static_cast<std::size_t>(o)].trajectory.moving();
+      const Vector3d q = own_time ? Vector3d(world.object_pose(world.objects[static_cast<std::size_t>(o)], t2) *
+                                             (world.object_pose(world.objects[static_cast<std::size_t>(o)],
+                                                                sweep1.point_time[k])
+                                                  .inverse() *
+                                              sweep1.surface[k]))
+                                  : Vector3d(world_motion[static_cast<std::size_t>(o + 1)] * sweep1.surface[k]);
       const Vector3d v = q - origin;
       const double r = v.norm();
       bool visible = r >= sensor.min_range_m && r <= sensor.max_range_m && r > 1e-9;
@@ -90,6 +119,19 @@ std::vector<std::int32_t> occlusion_at(const World& world, const Sweep& sweep1, 
   return occluded;
 }
 
+namespace {
+
+// A rolling-shutter sweep's point times as labels: microseconds from the sweep's time.
+std::vector<std::int32_t> time_labels(const Sweep& sweep) {
+  std::vector<std::int32_t> out(sweep.point_time.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i] = static_cast<std::int32_t>(std::lround((sweep.point_time[i] - sweep.time) * 1e6));
+  }
+  return out;
+}
+
+}  // namespace
+
 core::FramePair make_frame_pair(const World& world, const SensorConfig& sensor, const Sweep& sweep1,
                                 const Sweep& sweep2, const RayCaster& snapshot2) {
   core::FramePair pair;
@@ -106,6 +148,8 @@ core::FramePair make_frame_pair(const World& world, const SensorConfig& sensor, 
     moving[i] = o >= 0 && world.objects[static_cast<std::size_t>(o)].trajectory.moving() ? 1 : 0;
   }
   pair.labels["moving"] = std::move(moving);
+  if (!sweep1.column_world_from_sensor.empty()) pair.labels["time_us"] = time_labels(sweep1);
+  if (!sweep2.column_world_from_sensor.empty()) pair.labels2["time_us"] = time_labels(sweep2);
   pair.labels2["ground"] = sweep2.ground;
   pair.labels2["object_id"] = sweep2.object_id;
   pair.labels2["class"] = sweep2.semantic;

@@ -107,6 +107,7 @@ void SensorConfig::apply_json(const nlohmann::json& json, const std::string& pre
   std::string order = to_string(scan_order);
   f.read("scan_order", order);
   scan_order = parse_scan_order(order, prefix + "scan_order");
+  f.read("rolling_shutter", rolling_shutter);
   f.finish();
   validate(prefix);
 }
@@ -132,6 +133,7 @@ nlohmann::json SensorConfig::to_json() const {
   j["range_noise_m"] = range_noise_m;
   j["dropout"] = dropout;
   j["scan_order"] = to_string(scan_order);
+  j["rolling_shutter"] = rolling_shutter;
   return j;
 }
 

@@ -65,18 +65,22 @@ Isometry3d World::sensor_pose(double t, double mount_height) const {
   return ego_pose(t) * Eigen::Translation3d(0.0, 0.0, mount_height);
 }
 
-RayCaster World::snapshot(double t) const {
+RayCaster World::snapshot(double t, Part part) const {
+  const auto wanted = [part](const WorldObject& o) {
+    return part == Part::kAll || (part == Part::kMoving) == o.trajectory.moving();
+  };
   std::vector<PosedShape> posed;
   std::size_t count = 0;
-  for (const WorldObject& o : objects) count += o.shapes.size();
+  for (const WorldObject& o : objects) count += wanted(o) ? o.shapes.size() : 0;
   posed.reserve(count);
   for (std::size_t i = 0; i < objects.size(); ++i) {
+    if (!wanted(objects[i])) continue;
     const Isometry3d pose = object_pose(objects[i], t);
     for (const Shape& s : objects[i].shapes) {
       posed.push_back(PosedShape{s, pose * s.pose, static_cast<std::int32_t>(i)});
     }
   }
-  return RayCaster(std::move(posed), ground);
+  return RayCaster(std::move(posed), part == Part::kMoving ? nullptr : ground);
 }
 
 std::int32_t World::find_object(std::int32_t id) const {

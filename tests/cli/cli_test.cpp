@@ -579,6 +579,50 @@ TEST(Cli, InferRunsOverALogWithoutANetwork) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/flow/s2.npy"));  // the last sweep starts no pair
 }
 
+double method_epe(const nlohmann::json& j, const std::string& name) {
+  for (const auto& m : j["methods"]) {
+    if (m["name"] == name) return m["all"]["per_point"]["epe"].get<double>();
+  }
+  ADD_FAILURE() << "no method " << name;
+  return 0;
+}
+
+TEST(Cli, DeskewFlowRecoversRollingShutterSweepsFlowAndNeedsAnEgoMotion) {
+  const std::string dir = temp_dir("deskew_flow");
+  {
+    std::ofstream config(dir + "/raw.json");
+    config << R"({"sensor": {"rolling_shutter": true}, "world": {"ego_speed_mps": [12, 14]}})";
+  }
+  const CliRun sim = run("simulate --preset kitti-like --config " + dir + "/raw.json --seed 3 --train 0 --test 2 --out " +
+                         dir + "/data");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const std::string eval = "eval " + dir + "/data/test --baseline zero --baseline icp --icp-voxel 0.3 --json ";
+  const CliRun plain = run(eval + dir + "/plain.json");
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  const CliRun deskewed = run(eval + dir + "/deskewed.json --deskew-flow");
+  ASSERT_EQ(deskewed.code, 0) << deskewed.output;
+  const auto parse = [](const std::string& path) {
+    std::ifstream in(path);
+    return nlohmann::json::parse(in);
+  };
+  const nlohmann::json a = parse(dir + "/plain.json"), b = parse(dir + "/deskewed.json");
+  EXPECT_EQ(b["deskew_flow"], true);
+  // At 12-14 m/s the front quarter of a sweep is smeared by up to 0.2 m; ICP's flow between deskewed frames
+  // removes most of it, while zero flow has no motion to deskew by and scores the same.
+  EXPECT_LT(method_epe(b, "ICP rigid"), 0.75 * method_epe(a, "ICP rigid"));
+  EXPECT_EQ(method_epe(b, "zero flow"), method_epe(a, "zero flow"));
+
+  const CliRun infer = run("infer " + dir + "/data/test --ego-motion poses --deskew-flow -o " + dir + "/flow");
+  ASSERT_EQ(infer.code, 0) << infer.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/flow/000000.npy")) << infer.output;
+  const CliRun no_ego = run("infer " + dir + "/data/test --deskew-flow -o " + dir + "/flow2");
+  EXPECT_NE(no_ego.code, 0);
+  EXPECT_NE(no_ego.output.find("--deskew-flow"), std::string::npos) << no_ego.output;
+  const CliRun bad_rate = run(eval + dir + "/x.json --deskew-flow --sweep-rate 0");
+  EXPECT_EQ(bad_rate.code, 2) << bad_rate.output;
+  EXPECT_NE(bad_rate.output.find("--sweep-rate"), std::string::npos) << bad_rate.output;
+}
+
 TEST(Cli, InferWritesPairsLabeledByTheEstimateAndNeverOverItsInput) {
   const std::string dir = temp_dir("pseudo_labels");
   std::filesystem::create_directories(dir + "/in");

@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "sceneflow/core/error.hpp"
+
 namespace sceneflow::eval {
 namespace {
 
@@ -46,6 +48,27 @@ TEST(MovingPoints, NoFlowAndNoLabelsGivesNoSplit) {
   const MovingMask m = moving_points(pair);
   EXPECT_EQ(m.source, MotionSource::kNone);
   EXPECT_TRUE(m.moving.empty());
+}
+
+TEST(StaticPositions, RollingShutterPointsTakeTheSensorsMotionFromTheirOwnTime) {
+  // The sensor moves 1 m along x per pair (dt 0.1 s, one sweep): a static point moves by T = -1 m in x. A point
+  // fired half a sweep early was seen from 0.5 m further back, so it has 1.5 m to go; one fired half a sweep
+  // late has 0.5 m.
+  core::FramePair pair;
+  pair.pos1.resize(3, 3);
+  pair.pos1 << 5, 1, 0, 5, 2, 0, 5, 3, 0;
+  pair.dt = 0.1;
+  registration::RigidMotion ego;
+  ego.translation = Eigen::Vector3f(-1, 0, 0);
+  EXPECT_TRUE(static_positions(pair, ego).isApprox(ego.apply(pair.pos1)));  // no point times: T·p
+  pair.labels["time_us"] = {-50000, 0, 50000};
+  const core::Points got = static_positions(pair, ego);
+  EXPECT_NEAR(got(0, 0), 5 - 1.5, 1e-5);
+  EXPECT_NEAR(got(1, 0), 5 - 1.0, 1e-5);
+  EXPECT_NEAR(got(2, 0), 5 - 0.5, 1e-5);
+  EXPECT_NEAR(got(2, 1), 3, 1e-5);
+  pair.dt.reset();
+  EXPECT_THROW(static_positions(pair, ego), core::Error);
 }
 
 }  // namespace

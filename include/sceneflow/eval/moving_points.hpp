@@ -44,4 +44,11 @@ std::optional<registration::RigidMotion> scoring_ego_motion(const core::FramePai
 MovingMask moving_points(const core::FramePair& pair, float threshold = 0.05f,
                          const std::vector<std::uint8_t>* exclude = nullptr);
 
+/// Where each frame-1 point would be at frame 2 if it did not move on its own: ego·p. A rolling-shutter frame 1
+/// that carries each point's firing time ("time_us" labels: microseconds from the sweep's time, which the
+/// simulator writes) is deskewed first, each point moved by its share of the sensor motion ego implies over the
+/// pair's dt, so that the static world's flow at the points' own times is taken out. Throws core::Error when
+/// "time_us" is there without a positive dt.
+core::Points static_positions(const core::FramePair& pair, const registration::RigidMotion& ego);
+
 }  // namespace sceneflow::eval

@@ -10,6 +10,11 @@
 /// Static surfaces (T_o constant) therefore move by the inverse ego motion
 /// S(t2)^-1 S(t1). The rigid map is applied to the measured point, so range
 /// noise is carried along rather than added to the flow.
+///
+/// With a rolling shutter, t1 and S(t1) are the point's own firing time and the sensor's pose then (the frame
+/// the point is stored in), while t2 stays sweep 2's reference time (mid-sweep): p1 + flow is where the surface
+/// point is at sweep 2's time, in the sensor frame of that time, whenever it was measured. So even a static
+/// point's flow is not one rigid map of the sweep as recorded: a pipeline must deskew to recover it.
 
 #include <cstdint>
 #include <vector>
@@ -46,7 +51,8 @@ std::vector<std::int32_t> occlusion_at(const World& world, const Sweep& sweep1, 
 
 /// Two sweeps at t and t + dt with full ground truth:
 ///   labels  (per pos1 point): "ground", "object_id", "class", "occluded", "moving";
-///   labels2 (per pos2 point): "ground", "object_id", "class".
+///   labels2 (per pos2 point): "ground", "object_id", "class";
+/// and with a rolling shutter, "time_us" in both: each point's firing time in microseconds from its sweep's.
 /// Sweep k of the pair draws its noise from combine_seed(noise_seed, k).
 /// Throws core::ConfigError ("dt") when dt <= 0.
 core::FramePair simulate_pair(const World& world, const SensorConfig& sensor, double t, double dt,

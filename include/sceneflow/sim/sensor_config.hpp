@@ -35,6 +35,12 @@ struct SensorConfig {
   double range_noise_m = 0.02;  ///< standard deviation of Gaussian range noise
   double dropout = 0.03;        ///< probability that a return is lost
   ScanOrder scan_order = ScanOrder::kBeamMajor;
+  /// false: every ray of a sweep leaves at the sweep's time (a motion-compensated sweep, as Argoverse 2 and
+  /// nuScenes ship them). true: a rolling shutter, as raw KITTI sweeps are: column c of C fires at
+  /// time + (c / C - 0.5) / rate_hz (the sweep starts and ends behind the sensor, centred on its time), with
+  /// the sensor and every moving object where they are at that instant, and each point is stored in the sensor
+  /// frame of its own firing time.
+  bool rolling_shutter = false;
 
   /// Elevations actually used (explicit list or the uniform spread), degrees, highest first.
   std::vector<double> beam_elevations_deg() const;

@@ -97,8 +97,11 @@ struct World {
   Eigen::Isometry3d ego_pose(double t) const;
   /// world_from_sensor: the ego pose raised by the mount height.
   Eigen::Isometry3d sensor_pose(double t, double mount_height) const;
-  /// Every primitive placed at time t, ready for casting.
-  RayCaster snapshot(double t) const;
+  /// Which primitives a snapshot holds: all of them (and the ground), the static world only (objects that
+  /// do not move, and the ground), or the moving objects only (no ground).
+  enum class Part { kAll, kStatic, kMoving };
+  /// The primitives of `part` placed at time t, ready for casting.
+  RayCaster snapshot(double t, Part part = Part::kAll) const;
   /// Road or terrain for a ground hit at world (x, y).
   SemanticClass ground_class(double /*x*/, double y) const {
     return std::abs(y) <= road_half_width ? SemanticClass::kRoad : SemanticClass::kTerrain;
