@@ -15,11 +15,11 @@ using Eigen::Isometry3d;
 using Eigen::Vector3d;
 
 Isometry3d point_motion(const World& world, std::int32_t object, const Isometry3d& world_from_sensor1, double t1,
-                        const Isometry3d& world_from_sensor2, double t2) {
+                        const Isometry3d& world_from_sensor2, double t2, std::int32_t part) {
   Isometry3d world_motion = Isometry3d::Identity();
   if (object >= 0) {
     const WorldObject& o = world.objects[static_cast<std::size_t>(object)];
-    if (o.trajectory.moving()) world_motion = world.object_pose(o, t2) * world.object_pose(o, t1).inverse();
+    if (o.trajectory.moving()) world_motion = world.part_pose(o, part, t2) * world.part_pose(o, part, t1).inverse();
   }
   return world_from_sensor2.inverse() * world_motion * world_from_sensor1;
 }
@@ -42,7 +42,13 @@ core::Points scene_flow(const World& world, const Sweep& sweep1, const Isometry3
                           : motion[0];
     }
     for (std::int64_t i = 0; i < n; ++i) {
-      apply(i, motion[static_cast<std::size_t>(sweep1.object[static_cast<std::size_t>(i)] + 1)]);
+      const std::size_t k = static_cast<std::size_t>(i);
+      const std::int32_t o = sweep1.object[k];
+      if (o >= 0 && world.objects[static_cast<std::size_t>(o)].articulated()) {  // each limb its own motion
+        apply(i, point_motion(world, o, sweep1.world_from_sensor, sweep1.time, world_from_sensor2, t2, sweep1.part[k]));
+        continue;
+      }
+      apply(i, motion[static_cast<std::size_t>(o + 1)]);
     }
     return flow;
   }
@@ -53,7 +59,8 @@ core::Points scene_flow(const World& world, const Sweep& sweep1, const Isometry3
     const std::size_t k = static_cast<std::size_t>(i);
     const std::int32_t o = sweep1.object[k];
     if (o >= 0 && world.objects[static_cast<std::size_t>(o)].trajectory.moving()) {
-      apply(i, point_motion(world, o, sweep1.sensor_pose_of(k), sweep1.point_time[k], world_from_sensor2, t2));
+      apply(i, point_motion(world, o, sweep1.sensor_pose_of(k), sweep1.point_time[k], world_from_sensor2, t2,
+                            sweep1.part[k]));
       continue;
     }
     std::optional<Isometry3d>& m = static_motion[static_cast<std::size_t>(sweep1.column[k])];
@@ -93,14 +100,14 @@ std::vector<std::int32_t> occlusion_at(const World& world, const Sweep& sweep1, 
     for (std::int64_t i = begin; i < end; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       const std::int32_t o = sweep1.object[k];
-      // A rolling-shutter point was hit at its own time, so its object moves from then on.
-      const bool own_time = rolling && o >= 0 && world.objects[static_cast<std::size_t>(o)].trajectory.moving();
-      const Vector3d q = own_time ? Vector3d(world.object_pose(world.objects[static_cast<std::size_t>(o)], t2) *
-                                             (world.object_pose(world.objects[static_cast<std::size_t>(o)],
-                                                                sweep1.point_time[k])
-                                                  .inverse() *
-                                              sweep1.surface[k]))
-                                  : Vector3d(world_motion[static_cast<std::size_t>(o + 1)] * sweep1.surface[k]);
+      // A rolling-shutter point was hit at its own time, and a limb moves on its own: such points move from
+      // their own time by their own part's motion.
+      const WorldObject* obj = o >= 0 ? &world.objects[static_cast<std::size_t>(o)] : nullptr;
+      const bool own = obj != nullptr && obj->trajectory.moving() && (rolling || obj->articulated());
+      const Vector3d q = own ? Vector3d(world.part_pose(*obj, sweep1.part[k], t2) *
+                                        (world.part_pose(*obj, sweep1.part[k], sweep1.point_time[k]).inverse() *
+                                         sweep1.surface[k]))
+                             : Vector3d(world_motion[static_cast<std::size_t>(o + 1)] * sweep1.surface[k]);
       const Vector3d v = q - origin;
       const double r = v.norm();
       bool visible = r >= sensor.min_range_m && r <= sensor.max_range_m && r > 1e-9;

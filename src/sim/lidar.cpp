@@ -20,6 +20,7 @@ struct RayResult {
   float range = 0;  // measured (noisy) range; 0: no return
   float intensity = 0;
   std::int32_t object = -1;
+  std::int32_t part = -1;
 };
 }  // namespace
 
@@ -101,6 +102,7 @@ Sweep cast_sweep(const World& world, const RayCaster& snapshot, const SensorConf
     r.range = static_cast<float>(measured);
     r.surface = origin + hit->t * dir;
     r.object = hit->object;
+    r.part = hit->part;
     const float reflectivity =
         hit->object >= 0 ? world.objects[static_cast<std::size_t>(hit->object)].reflectivity
                          : (world.ground_class(r.surface.x(), r.surface.y()) == SemanticClass::kRoad
@@ -146,6 +148,7 @@ Sweep cast_sweep(const World& world, const RayCaster& snapshot, const SensorConf
   s.ring.resize(static_cast<std::size_t>(n));
   s.column.resize(s.ring.size());
   s.object.resize(s.ring.size());
+  s.part.resize(s.ring.size());
   s.object_id.resize(s.ring.size());
   s.semantic.resize(s.ring.size());
   s.ground.resize(s.ring.size());
@@ -163,6 +166,7 @@ Sweep cast_sweep(const World& world, const RayCaster& snapshot, const SensorConf
     s.ring[i] = beam;
     s.column[i] = column;
     s.object[i] = r.object;
+    s.part[i] = r.part;
     if (r.object >= 0) {
       const WorldObject& o = world.objects[static_cast<std::size_t>(r.object)];
       s.object_id[i] = o.id;

@@ -91,6 +91,28 @@ std::vector<Shape> pedestrian_model(double height) {
   return s;
 }
 
+std::vector<Swing> pedestrian_swings(const std::vector<Shape>& shapes, double height, double speed_mps,
+                                     double cycle_phase) {
+  std::vector<Swing> swings(shapes.size());
+  const double frequency = std::abs(speed_mps) / (0.8 * height);
+  // The joint at the top of a limb (a cylinder along its z axis).
+  const auto joint = [&](std::size_t k) {
+    return Vector3d(shapes[k].pose.translation() + shapes[k].pose.linear() * Vector3d(0, 0, shapes[k].size.z()));
+  };
+  for (std::size_t k : {std::size_t{0}, std::size_t{1}, std::size_t{3}, std::size_t{4}}) {
+    const bool leg = k < 2;
+    const bool left = k == 1 || k == 4;
+    Swing& s = swings[k];
+    s.pivot = joint(k);
+    s.axis = Vector3d::UnitY();
+    s.amplitude = leg ? 0.4 : 0.3;  // rad: about 23 and 17 degrees either way
+    s.frequency = frequency;
+    // The legs swing in opposite phase, and each arm against the leg on its side.
+    s.phase = cycle_phase + (left ? kPi : 0.0) + (leg ? 0.0 : kPi);
+  }
+  return swings;
+}
+
 std::vector<Shape> tree_model(Random& rng) {
   std::vector<Shape> s;
   const double trunk_r = rng.uniform(0.1, 0.3);

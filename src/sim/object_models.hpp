@@ -6,6 +6,7 @@
 
 #include "sceneflow/sim/random.hpp"
 #include "sceneflow/sim/shapes.hpp"
+#include "sceneflow/sim/world.hpp"
 
 namespace sceneflow::sim::detail {
 
@@ -17,6 +18,12 @@ std::vector<Shape> van_model(Random& rng, double length, double width);
 std::vector<Shape> cyclist_model(Random& rng);
 /// Legs, arms, torso and head scaled to `height`.
 std::vector<Shape> pedestrian_model(double height);
+/// The swings of pedestrian_model's shapes (legs, torso, arms, head, in that order) for a walk at `speed_mps`:
+/// legs about the hips and arms about the shoulders, in opposite phase, one gait cycle per stride of
+/// 0.8 · height; `cycle_phase` (rad) sets where in its cycle the walk is at t = 0. `shapes` must be that model's
+/// (possibly raised) shapes, whose tops are the joints.
+std::vector<Swing> pedestrian_swings(const std::vector<Shape>& shapes, double height, double speed_mps,
+                                     double cycle_phase);
 /// Trunk cylinder and ellipsoid crown.
 std::vector<Shape> tree_model(Random& rng);
 /// A pole, sometimes with a lamp arm or a sign; `road_side` (+1/-1) is the

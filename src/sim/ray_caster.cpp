@@ -92,7 +92,7 @@ void RayCaster::test_shape(std::int32_t s, const Vector3d& origin, const Vector3
   const PosedShape& shape = shapes_[static_cast<std::size_t>(s)];
   if (auto hit = intersect_local(shape.shape, o, d, t_min, t_best)) {
     t_best = hit->t;
-    best = RayHit{hit->t, shape.world_from_shape.linear() * hit->normal, s, shape.object};
+    best = RayHit{hit->t, shape.world_from_shape.linear() * hit->normal, s, shape.object, shape.part};
   }
 }
 
@@ -146,7 +146,7 @@ std::optional<RayHit> RayCaster::cast(const Vector3d& origin, const Vector3d& di
   cast_shapes(origin, dir, t_min, t_best, best);
   if (ground_) {
     if (auto hit = ground_->intersect(origin, dir, t_min, t_best)) {
-      best = RayHit{hit->t, hit->normal, -1, -1};
+      best = RayHit{hit->t, hit->normal, -1, -1, -1};
     }
   }
   return best;

@@ -59,6 +59,16 @@ Isometry3d World::object_pose(const WorldObject& object, double t) const {
   return place(tr.position_at(t), tr.yaw_at(t), object.upright);
 }
 
+Isometry3d World::part_pose(const WorldObject& object, std::int32_t part, double t) const {
+  Isometry3d pose = object_pose(object, t);
+  if (!object.articulated() || part < 0 || static_cast<std::size_t>(part) >= object.swings.size()) return pose;
+  const Swing& s = object.swings[static_cast<std::size_t>(part)];
+  if (s.amplitude == 0.0) return pose;
+  constexpr double kTwoPi = 6.28318530717958647692;
+  const double angle = s.amplitude * std::sin(kTwoPi * s.frequency * t + s.phase);
+  return pose * Eigen::Translation3d(s.pivot) * Eigen::AngleAxisd(angle, s.axis) * Eigen::Translation3d(-s.pivot);
+}
+
 Isometry3d World::ego_pose(double t) const { return place(ego.position_at(t), ego.yaw_at(t), false); }
 
 Isometry3d World::sensor_pose(double t, double mount_height) const {
@@ -76,8 +86,12 @@ RayCaster World::snapshot(double t, Part part) const {
   for (std::size_t i = 0; i < objects.size(); ++i) {
     if (!wanted(objects[i])) continue;
     const Isometry3d pose = object_pose(objects[i], t);
-    for (const Shape& s : objects[i].shapes) {
-      posed.push_back(PosedShape{s, pose * s.pose, static_cast<std::int32_t>(i)});
+    const bool articulated = objects[i].articulated();
+    for (std::size_t k = 0; k < objects[i].shapes.size(); ++k) {
+      const Shape& s = objects[i].shapes[k];
+      const auto part = static_cast<std::int32_t>(k);
+      posed.push_back(PosedShape{s, (articulated ? part_pose(objects[i], part, t) : pose) * s.pose,
+                                 static_cast<std::int32_t>(i), part});
     }
   }
   return RayCaster(std::move(posed), part == Part::kMoving ? nullptr : ground);

@@ -48,6 +48,7 @@ void visit_fields(Config& c, Visitor&& v) {
   v("car_speed_mps", c.car_speed_mps);
   v("cyclist_speed_mps", c.cyclist_speed_mps);
   v("pedestrian_speed_mps", c.pedestrian_speed_mps);
+  v("articulated_pedestrians", c.articulated_pedestrians);
   v("agent_yaw_rate_max", c.agent_yaw_rate_max);
   v("stopped_fraction", c.stopped_fraction);
   v("ego_speed_mps", c.ego_speed_mps);

@@ -357,7 +357,14 @@ class Builder {
         if (on_sidewalk) {  // standing on the slab, not on the terrain under it
           for (Shape& shape : body) shape.pose.translation().z() += kerb_;
         }
-        add(SemanticClass::kPedestrian, false, tr, std::move(body), static_cast<float>(rng_.uniform(0.2, 0.6)));
+        WorldObject& person =
+            add(SemanticClass::kPedestrian, false, tr, std::move(body), static_cast<float>(rng_.uniform(0.2, 0.6)));
+        if (c_.articulated_pedestrians && tr.moving()) {
+          // The gait's phase comes from the id, not from the generator's draws, so that a world is the same with
+          // and without articulation but for the limbs.
+          const double phase = 2.399963229728653 * person.id;  // golden angle steps
+          person.swings = detail::pedestrian_swings(person.shapes, height, tr.speed, phase);
+        }
         break;
       }
     }

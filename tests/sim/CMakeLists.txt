@@ -6,6 +6,7 @@ sceneflow_add_test_suite(test_sim
     lidar_test.cpp
     ground_truth_test.cpp
     rolling_shutter_test.cpp
+    articulation_test.cpp
     world_test.cpp
     config_test.cpp
     flying_test.cpp

@@ -27,10 +27,12 @@
 
 namespace sceneflow::sim {
 
-/// The rigid map sensor-at-t1 -> sensor-at-t2 for points on `object`
-/// (index into world.objects, -1 for the ground); see the equation above.
+/// The rigid map sensor-at-t1 -> sensor-at-t2 for points on shape `part` of `object`
+/// (index into world.objects, -1 for the ground); see the equation above. T_o is World::part_pose, so a swinging
+/// limb of an articulated object moves by its own motion.
 Eigen::Isometry3d point_motion(const World& world, std::int32_t object, const Eigen::Isometry3d& world_from_sensor1,
-                               double t1, const Eigen::Isometry3d& world_from_sensor2, double t2);
+                               double t1, const Eigen::Isometry3d& world_from_sensor2, double t2,
+                               std::int32_t part = -1);
 
 /// Flow of every point of `sweep1` to time t2, where the sensor sits at
 /// `world_from_sensor2`. [N,3] float32.

@@ -21,6 +21,7 @@ struct Sweep {
   std::vector<std::int32_t> ring;       ///< [N] beam index, 0 = highest elevation
   std::vector<std::int32_t> column;     ///< [N] azimuth index
   std::vector<std::int32_t> object;     ///< [N] index into World::objects; -1: height-field ground
+  std::vector<std::int32_t> part;       ///< [N] which of the object's shapes was hit; -1: height-field ground
   std::vector<std::int32_t> object_id;  ///< [N] World object id; 0: height-field ground
   std::vector<std::int32_t> semantic;   ///< [N] SemanticClass
   std::vector<std::int32_t> ground;     ///< [N] 1 where the ray hit the ground surface (terrain, road, sidewalk)

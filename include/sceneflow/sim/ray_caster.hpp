@@ -21,6 +21,7 @@ struct PosedShape {
   Shape shape;                                              ///< `shape.pose` is not used here
   Eigen::Isometry3d world_from_shape = Eigen::Isometry3d::Identity();
   std::int32_t object = -1;                                 ///< owner (index into the scene's objects)
+  std::int32_t part = 0;                                    ///< which of its owner's shapes
 };
 
 /// The nearest surface along a ray.
@@ -29,6 +30,7 @@ struct RayHit {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< world frame, facing the ray origin
   std::int32_t shape = -1;                             ///< index into the snapshot's shapes; -1: ground
   std::int32_t object = -1;                            ///< owner object; -1: the height-field ground
+  std::int32_t part = -1;                              ///< the owner's shape index; -1: the ground
 };
 
 class RayCaster {

@@ -65,8 +65,18 @@ struct Terrain {
   double height(double x, double y) const;
 };
 
-/// A rigid body of the world. Its shapes are given in the object frame: x
-/// forward, z up, origin on the ground at the footprint centre.
+/// A limb's swing about a joint of its object (a walking pedestrian's legs and arms): the shape turns about
+/// `axis` through `pivot` (both in the object frame) by amplitude · sin(2π · frequency · t + phase).
+struct Swing {
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitY();  ///< unit
+  double amplitude = 0.0;                           ///< rad; 0: the shape is rigid with its object
+  double frequency = 0.0;                           ///< Hz
+  double phase = 0.0;                               ///< rad
+};
+
+/// A body of the world: rigid, or articulated where `swings` moves some of its shapes. Its shapes are given in
+/// the object frame: x forward, z up, origin on the ground at the footprint centre.
 struct WorldObject {
   std::int32_t id = 1;                              ///< "object_id" label; 0 is the height-field ground
   SemanticClass semantic = SemanticClass::kBuilding;
@@ -77,6 +87,10 @@ struct WorldObject {
   Trajectory trajectory;
   float reflectivity = 0.5f;                        ///< 0..1, scales the intensity
   std::vector<Shape> shapes;
+  /// Empty (a rigid body), or one per shape: how each shape swings about its joint while the object moves.
+  std::vector<Swing> swings;
+
+  bool articulated() const { return !swings.empty() && trajectory.moving(); }
 };
 
 /// The world (gravity-aligned frame, x along the road, z up). Built by
@@ -93,6 +107,9 @@ struct World {
   /// world_from_object at time t: position on the smooth terrain, yaw about
   /// the terrain normal (or gravity for upright objects).
   Eigen::Isometry3d object_pose(const WorldObject& object, double t) const;
+  /// world_from_object of shape `part` of `object` at time t: object_pose composed with the part's swing (the
+  /// identity for a rigid object, a still one, or a part that does not swing).
+  Eigen::Isometry3d part_pose(const WorldObject& object, std::int32_t part, double t) const;
   /// world_from_vehicle of the ego vehicle at time t (on the smooth terrain).
   Eigen::Isometry3d ego_pose(double t) const;
   /// world_from_sensor: the ego pose raised by the mount height.

@@ -61,6 +61,8 @@ struct WorldConfig {
   Range car_speed_mps = {0.0, 15.0};
   Range cyclist_speed_mps = {3.0, 7.0};
   Range pedestrian_speed_mps = {1.0, 2.0};
+  /// Walking pedestrians swing their legs and arms (a non-rigid motion); off, every pedestrian is rigid.
+  bool articulated_pedestrians = false;
   double agent_yaw_rate_max = 0.15;  ///< |yaw rate| drawn uniformly up to this
   double stopped_fraction = 0.2;     ///< share of agents standing still
 
