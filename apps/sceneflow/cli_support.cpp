@@ -302,6 +302,20 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "(0: never, the default; 2 helps on real KITTI sweeps and costs static points on simulated ones)")
       ->check(CLI::Range(0, 4))
       ->capture_default_str();
+  cmd->add_option("--cluster-nonrigid-extent", refine.clusters.nonrigid_extent,
+                  "--refine clusters: a cluster at most this wide (m, the diagonal of its horizontal bounding box) "
+                  "that gets a motion of its own also keeps each point's own pull towards frame 2, smoothed over "
+                  "its neighbours (non-rigid objects: a walking person's legs and arms; 0: never, the default)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-nonrigid-distance", refine.clusters.nonrigid_distance,
+                  "--cluster-nonrigid-extent: a point pulls towards frame 2's nearest point only within this (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-nonrigid-smoothing", refine.clusters.nonrigid_smoothing,
+                  "--cluster-nonrigid-extent: each point's pull is the mean over its cluster's points within this (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--cluster-min-constraint", refine.clusters.min_constraint,
                   "--refine clusters: keep a cluster's own motion only where its surfaces constrain its departure "
                   "from the ego motion: mean (n·d)² over its normals n, d that departure's direction, at least this "

@@ -445,7 +445,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"tto", {t.steps, t.lr, t.batch_size}},
             {"clusters",
              {c.search_radius, c.cluster_radius, c.min_cluster_points, c.icp_ratio,
-              registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint, c.split_depth}},
+              registration::to_string(c.icp.metric), c.min_estimated_motion, c.max_extent, c.min_constraint, c.split_depth, c.nonrigid_extent}},
             {"rigid", {r.surface_distance, r.flow_distance}},
             {"odometry", {a.deskew, a.odometry.voxel_size, a.odometry.source_voxel, a.odometry.max_range}},
             {"deskew_flow", {a.deskew_flow, a.sweep_rate}},

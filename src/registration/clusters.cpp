@@ -233,6 +233,29 @@ std::optional<double> constraint_along(const core::Points& source, const Eigen::
 
 }  // namespace
 
+// The non-rigid step: each point of `placed` (the cluster `source` moved rigidly) moved further by the mean,
+// over the cluster's points within nonrigid_smoothing of it in frame 1, of their offsets to frame 2's nearest
+// point (those within nonrigid_distance; the others pull by nothing).
+void pull_towards(core::Points& placed, const core::Points& source, const PointIndex& target,
+                  const ClusterRefinementOptions& o) {
+  const Eigen::Index n = placed.rows();
+  core::Points pull = core::Points::Zero(n, 3);
+  const double d2 = o.nonrigid_distance * o.nonrigid_distance;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto hit = target.nearest(placed.row(i).data());
+    if (hit.index >= 0 && hit.dist2 <= d2) pull.row(i) = target.points().row(hit.index) - placed.row(i);
+  }
+  const PointIndex around(source);
+  const core::Points before = placed;
+  std::vector<std::int64_t> near;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    around.within(source.row(i).data(), static_cast<float>(o.nonrigid_smoothing), near);
+    Eigen::RowVector3f sum = Eigen::RowVector3f::Zero();
+    for (std::int64_t j : near) sum += pull.row(static_cast<Eigen::Index>(j));
+    if (!near.empty()) placed.row(i) = before.row(i) + sum / static_cast<float>(near.size());
+  }
+}
+
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options, ClusterRefinementStats* stats,
                                      const RigidMotion* ego_motion, const std::vector<std::uint8_t>* informed) {
@@ -364,6 +387,10 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
         }
         local = before;  // the parts move as the whole does: one motion it is
       }
+    }
+    if (chosen != ego_motion && options.nonrigid_extent > 0 && !still_by_extent(source, options.nonrigid_extent)) {
+      pull_towards(placed, source, target, options);
+      ++local.nonrigid;
     }
     assign(rows, source, placed);
     local.icp_chosen += use_icp ? 1 : 0;

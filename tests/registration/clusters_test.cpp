@@ -352,6 +352,52 @@ TEST(ClusterRefinement, SplitsACarDrivingPastAParkedOneIntoTwoMotions) {
   EXPECT_GT(std::max(moving_error, parked_error), 0.3);
 }
 
+TEST(ClusterRefinement, TheNonRigidStepKeepsALimbsSwingOnTopOfTheBodysMotion) {
+  // A walker: a torso moving 0.15 m along x, and a leg that also swings 0.25 rad forward about the hip (0.9 m
+  // up), its foot 0.22 m further than the torso. Frame 2 samples both afresh. One rigid motion cannot follow
+  // the leg; the points' own pulls towards frame 2, smoothed over 0.25 m, can.
+  const Eigen::Vector3f torso_lo(-0.15f, -0.2f, 0.9f), torso_hi(0.15f, 0.2f, 1.6f);
+  const Eigen::Vector3f leg_lo(-0.07f, -0.1f, 0.f), leg_hi(0.07f, 0.1f, 0.9f);
+  const Eigen::Vector3f step(0.15f, 0.f, 0.f), hip(0.f, 0.f, 0.9f);
+  const Eigen::Matrix3f swing = Eigen::AngleAxisf(0.25f, Eigen::Vector3f::UnitY()).toRotationMatrix();
+  const auto move_leg = [&](const core::Points& p) {
+    core::Points out(p.rows(), 3);
+    for (Eigen::Index i = 0; i < p.rows(); ++i) {
+      out.row(i) = (swing * (p.row(i).transpose() - hip) + hip + step).transpose();
+    }
+    return out;
+  };
+  const core::Points torso1 = box_surface(torso_lo, torso_hi, 1200, 31), leg1 = box_surface(leg_lo, leg_hi, 1200, 32);
+  core::Points pos1(2400, 3), pos2(2400, 3);
+  pos1 << torso1, leg1;
+  pos2 << (box_surface(torso_lo, torso_hi, 1200, 33).rowwise() + step.transpose()),
+      move_leg(box_surface(leg_lo, leg_hi, 1200, 34));
+  core::Points truth(2400, 3);
+  truth << core::Points(torso1.rowwise() + step.transpose()) - torso1, move_leg(leg1) - leg1;
+  const core::Points zero = core::Points::Zero(2400, 3);
+  const RigidMotion ego;
+  const auto errors = [&](const core::Points& flow) {
+    return std::pair{(flow.topRows(1200) - truth.topRows(1200)).rowwise().norm().mean(),
+                     (flow.bottomRows(1200) - truth.bottomRows(1200)).rowwise().norm().mean()};
+  };
+  ClusterRefinementStats stats;
+  const auto [rigid_torso, rigid_leg] = errors(refine_flow_by_clusters(pos1, zero, pos2, {}, &stats, &ego));
+  EXPECT_EQ(stats.nonrigid, 0);
+  ClusterRefinementOptions options;
+  options.nonrigid_extent = 1.5;
+  const auto [torso, leg] = errors(refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego));
+  EXPECT_EQ(stats.nonrigid, 1);
+  // The pull follows a limb's surface normals only (a shift along a face finds no nearer point), so it
+  // recovers part of the swing: about a quarter of the leg's error here.
+  EXPECT_GT(rigid_leg, 0.025) << rigid_leg;
+  EXPECT_LT(leg, 0.85 * rigid_leg) << leg << " against " << rigid_leg;
+  EXPECT_LT(torso, rigid_torso + 0.005) << torso << " against " << rigid_torso;
+  // Wider than the limit (a car, a bus): one rigid motion, no pulls.
+  options.nonrigid_extent = 0.3;
+  refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.nonrigid, 0);
+}
+
 TEST(ClusterRefinement, KeepsPointsOutsideClustersAndRejectsMismatchedSizes) {
   // Two isolated points (too small to form a cluster) keep their flow; an empty frame 2 changes nothing.
   core::Points pos1(2, 3), flow(2, 3);

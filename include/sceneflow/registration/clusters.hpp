@@ -71,6 +71,14 @@ struct ClusterRefinementOptions {
   double split_fraction = 0.1;
   double split_distance = 0.3;
   double split_gain = 0.1;
+  /// Non-rigid objects (a walking person's legs and arms): a cluster that gets a motion of its own and is at
+  /// most this wide (m, the diagonal of its horizontal bounding box; 0: never) keeps, on top of that rigid
+  /// motion, each point's own pull towards frame 2: the offset from its rigidly moved position to frame 2's
+  /// nearest point where that is within `nonrigid_distance` (m), averaged over the cluster's points within
+  /// `nonrigid_smoothing` (m) of it, so that the sampling's offsets average out and a limb's swing stays.
+  double nonrigid_extent = 0.0;
+  double nonrigid_distance = 0.3;
+  double nonrigid_smoothing = 0.25;
 };
 
 struct ClusterRefinementStats {
@@ -83,6 +91,7 @@ struct ClusterRefinementStats {
   std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
   std::int64_t points_refined = 0;     ///< points in refined clusters
   std::int64_t split = 0;              ///< clusters split into parts (split_depth)
+  std::int64_t nonrigid = 0;           ///< clusters that kept their points' own pulls (nonrigid_extent)
 };
 
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
