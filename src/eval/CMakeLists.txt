@@ -7,6 +7,7 @@ add_library(sceneflow_eval
   categories.cpp
   label_free.cpp
   journal.cpp
+  sweep_statistics.cpp
 )
 add_library(sceneflow::eval ALIAS sceneflow_eval)
 sceneflow_target_defaults(sceneflow_eval)

@@ -623,6 +623,23 @@ TEST(Cli, DeskewFlowRecoversRollingShutterSweepsFlowAndNeedsAnEgoMotion) {
   EXPECT_NE(bad_rate.output.find("--sweep-rate"), std::string::npos) << bad_rate.output;
 }
 
+TEST(Cli, InfoStatsPrintsOneRowOfSweepStatisticsPerPath) {
+  const std::string dir = temp_dir("info_stats");
+  std::filesystem::create_directories(dir + "/pairs");
+  io::write_kitti_sceneflow(dir + "/pairs/000000.npz", labeled_pair(3000, 9));
+  io::write_kitti_sceneflow(dir + "/pairs/000001.npz", labeled_pair(3000, 10));
+  const CliRun r = run("info --stats " + dir + "/pairs " + dir + "/pairs/000000.npz");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("nn<10"), std::string::npos) << r.output;
+  // The folder holds two sweeps of 3,000 points, the file one.
+  EXPECT_NE(r.output.find("/pairs                "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("     2     3000 |"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("     1     3000 |"), std::string::npos) << r.output;
+  const CliRun bad = run("info --stats " + dir + "/pairs --every 0");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--every"), std::string::npos) << bad.output;
+}
+
 TEST(Cli, InferWritesPairsLabeledByTheEstimateAndNeverOverItsInput) {
   const std::string dir = temp_dir("pseudo_labels");
   std::filesystem::create_directories(dir + "/in");

@@ -6,4 +6,5 @@ sceneflow_add_test_suite(test_eval
     bucketed_test.cpp
     label_free_test.cpp
     journal_test.cpp
+    sweep_statistics_test.cpp
   LIBS sceneflow::eval sceneflow::io sceneflow::nn torch)
