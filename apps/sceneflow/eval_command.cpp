@@ -644,12 +644,15 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
           a.cycle ? std::optional<core::FramePair>(eval::reversed_pair(pair)) : std::nullopt;
       std::vector<std::optional<infer::FlowPrediction>> made(stages.size()), made_back(stages.size());
       std::vector<double> made_seconds(stages.size(), 0.0);
-      // --deskew-flow: the pair (and the reversed one) deskewed once per ego-motion source, lazily.
-      std::map<registration::EgoMotion, infer::DeskewedPair> deskewed, deskewed_back;
-      std::map<registration::EgoMotion, double> deskew_seconds;
+      // --deskew-flow: the pair (and the reversed one) deskewed once per ego-motion source, lazily, with the
+      // time that took (counted in the forward pair's methods).
+      struct Deskewed {
+        infer::DeskewedPair pair;
+        double seconds = 0;
+      };
+      std::map<registration::EgoMotion, Deskewed> deskewed, deskewed_back;
       const auto deskewed_for = [&](const Stage& stage, const core::FramePair& base,
-                                    std::map<registration::EgoMotion, infer::DeskewedPair>& cache)
-          -> const infer::DeskewedPair* {
+                                    std::map<registration::EgoMotion, Deskewed>& cache) -> const Deskewed* {
         if (stage.deskew_by == registration::EgoMotion::kNone) return nullptr;
         auto it = cache.find(stage.deskew_by);
         if (it == cache.end()) {
@@ -657,12 +660,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
           registration::EgoMotionOptions ego = inference.ego;
           ego.source = stage.deskew_by;
           const registration::RigidMotion motion = *infer::deskew_motion(base, ground, ego);
-          it = cache.emplace(stage.deskew_by, infer::deskew_pair(base, motion, infer::sweeps_per_pair(base, a.sweep_rate)))
-                   .first;
-          if (&cache == &deskewed) {
-            deskew_seconds[stage.deskew_by] =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          }
+          infer::DeskewedPair d = infer::deskew_pair(base, motion, infer::sweeps_per_pair(base, a.sweep_rate));
+          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          it = cache.emplace(stage.deskew_by, Deskewed{std::move(d), seconds}).first;
         }
         return &it->second;
       };
@@ -670,21 +670,21 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
         const Method& m = methods[j];
         try {
           const Stage& stage = stages[m.stage];
-          const infer::DeskewedPair* skew = deskewed_for(stage, pair, deskewed);
-          const core::FramePair& input = skew ? skew->pair : pair;  // what the stage and the refinement see
+          const Deskewed* skew = deskewed_for(stage, pair, deskewed);
+          const core::FramePair& input = skew ? skew->pair.pair : pair;  // what the stage and the refinement see
           if (!made[m.stage]) {
             const auto start = std::chrono::steady_clock::now();
             made[m.stage] = stage.predictor(input);
             made_seconds[m.stage] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           }
-          double spent = made_seconds[m.stage] + (skew ? deskew_seconds[stage.deskew_by] : 0.0);
+          double spent = made_seconds[m.stage] + (skew ? skew->seconds : 0.0);
           infer::FlowPrediction p = *made[m.stage];
           if (m.refine) {
             const auto start = std::chrono::steady_clock::now();
             infer::refine_prediction(input, p, ground, *m.refine);
             spent += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           }
-          if (skew) infer::undo_deskew(pair, *skew, p);
+          if (skew) infer::undo_deskew(pair, skew->pair, p);
           eval::SceneResult result;
           if (labeled) {
             result = eval::evaluate_pair(pair, p, options, scene);
@@ -696,12 +696,12 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
             for (std::size_t i = 0; i < scored.size(); ++i) scored[i] = p.predicted[i] && !p.ground[i];
             std::optional<core::Points> backward;
             if (reversed) {
-              const infer::DeskewedPair* skew_back = deskewed_for(stage, *reversed, deskewed_back);
-              const core::FramePair& input_back = skew_back ? skew_back->pair : *reversed;
+              const Deskewed* skew_back = deskewed_for(stage, *reversed, deskewed_back);
+              const core::FramePair& input_back = skew_back ? skew_back->pair.pair : *reversed;
               if (!made_back[m.stage]) made_back[m.stage] = stage.predictor(input_back);
               infer::FlowPrediction b = *made_back[m.stage];
               if (m.refine) infer::refine_prediction(input_back, b, ground, *m.refine);
-              if (skew_back) infer::undo_deskew(*reversed, *skew_back, b);
+              if (skew_back) infer::undo_deskew(*reversed, skew_back->pair, b);
               backward = core::select_rows((b.flow + pair.pos2 - measured2).eval(), keep2);
             }
             result.label_free =

@@ -246,13 +246,12 @@ void pull_towards(core::Points& placed, const core::Points& source, const PointI
     if (hit.index >= 0 && hit.dist2 <= d2) pull.row(i) = target.points().row(hit.index) - placed.row(i);
   }
   const PointIndex around(source);
-  const core::Points before = placed;
   std::vector<std::int64_t> near;
   for (Eigen::Index i = 0; i < n; ++i) {
     around.within(source.row(i).data(), static_cast<float>(o.nonrigid_smoothing), near);
     Eigen::RowVector3f sum = Eigen::RowVector3f::Zero();
     for (std::int64_t j : near) sum += pull.row(static_cast<Eigen::Index>(j));
-    if (!near.empty()) placed.row(i) = before.row(i) + sum / static_cast<float>(near.size());
+    if (!near.empty()) placed.row(i) += sum / static_cast<float>(near.size());
   }
 }
 

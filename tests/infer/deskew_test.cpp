@@ -15,13 +15,7 @@
 namespace sceneflow::infer {
 namespace {
 
-sim::World moving_ego(sim::World w, double speed) {
-  w.ego.start = Eigen::Vector2d(0.0, -1.0);
-  w.ego.yaw = 0.05;
-  w.ego.speed = speed;
-  w.ego.yaw_rate = 0.1;
-  return w;
-}
+sim::World moving_ego(sim::World w, double speed) { return test::EgoPath{0.0, -1.0, 0.05, speed, 0.1}.on(std::move(w)); }
 
 sim::SensorConfig rolling_sensor() {
   sim::SensorConfig s = test::small_sensor();

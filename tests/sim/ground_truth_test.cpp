@@ -17,17 +17,10 @@ using Eigen::Isometry3d;
 using Eigen::Vector3d;
 
 // Ego: start (0, -1), heading 0.05 rad, 10 m/s, turning at 0.2 rad/s.
-constexpr double kX0 = 0.0, kY0 = -1.0, kYaw0 = 0.05, kSpeed = 10.0, kYawRate = 0.2;
+constexpr test::EgoPath kEgo;
 
-World moving_ego(World w) {
-  w.ego.start = Eigen::Vector2d(kX0, kY0);
-  w.ego.yaw = kYaw0;
-  w.ego.speed = kSpeed;
-  w.ego.yaw_rate = kYawRate;
-  return w;
-}
-
-Isometry3d expected_sensor(double t, double h) { return test::planar_pose(kX0, kY0, kYaw0, kSpeed, kYawRate, t, h); }
+World moving_ego(World w) { return kEgo.on(std::move(w)); }
+Isometry3d expected_sensor(double t, double h) { return kEgo.sensor(t, h); }
 
 TEST(GroundTruth, StaticSceneFlowIsExactlyTheInverseEgoMotion) {
   const World w = moving_ego(test::static_street());

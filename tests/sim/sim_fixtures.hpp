@@ -7,8 +7,24 @@
 #include "sceneflow/sim/height_field.hpp"
 #include "sceneflow/sim/sensor_config.hpp"
 #include "sceneflow/sim/world.hpp"
+#include "support/sim_reference.hpp"
 
 namespace sceneflow::test {
+
+/// A constant-speed, constant-yaw-rate ego path: `on` puts it in a world, `sensor` is the sensor's pose on it at
+/// time t, `h` above the vehicle, from the closed form (planar_pose), not from the simulator's pose code.
+struct EgoPath {
+  double x0 = 0.0, y0 = -1.0, yaw = 0.05, speed = 10.0, yaw_rate = 0.2;
+
+  sim::World on(sim::World w) const {
+    w.ego.start = Eigen::Vector2d(x0, y0);
+    w.ego.yaw = yaw;
+    w.ego.speed = speed;
+    w.ego.yaw_rate = yaw_rate;
+    return w;
+  }
+  Eigen::Isometry3d sensor(double t, double h) const { return planar_pose(x0, y0, yaw, speed, yaw_rate, t, h); }
+};
 
 /// 16 beams from +2 to -24 deg, 1 deg azimuth steps, no noise or dropout.
 inline sim::SensorConfig small_sensor() {
