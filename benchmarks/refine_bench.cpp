@@ -1,6 +1,7 @@
 // The label-free pipeline of `sceneflow infer` without a network on a 120k-point 360° pair: RANSAC ground
-// removal, ICP ego motion, then the rigid-cluster refinement (--refine clusters). The pair is a kitti-like scene
-// cast by a 64-beam sensor at 1875 azimuth steps (120,000 rays) with the whole circle kept.
+// removal, ICP ego motion, then the rigid-cluster refinement (--refine clusters), whole and stage by stage, on one
+// thread and two, at the default and the fast settings. The pair is a kitti-like scene cast by a 64-beam sensor at
+// 1875 azimuth steps (120,000 rays) with the whole circle kept; one more is a real KITTI raw pair.
 //
 //   build/benchmarks/refine_bench --benchmark_counters_tabular=true
 
@@ -8,10 +9,13 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <optional>
 #include <random>
 
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/sim/dataset.hpp"
 
@@ -59,14 +63,19 @@ void BM_RigidEgoMotion120k(benchmark::State& state) {
 }
 BENCHMARK(BM_RigidEgoMotion120k)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The whole label-free pipeline: ground, ICP ego motion, clusters with frame-2 hypotheses.
-void BM_RigidClusters120k(benchmark::State& state) {
+// The whole label-free pipeline (`infer --ground ransac --ego-motion icp --refine clusters`): ground, ICP ego
+// motion, clusters with frame-2 hypotheses. arg 0: threads; arg 1: the settings, 0 the defaults (every point
+// registered, as before) and 1 the fast ones (--icp-voxel 0.3 --cluster-max-points 1000), whose accuracy
+// docs/results.md compares with the defaults'.
+void run_label_free_pipeline(benchmark::State& state, const core::FramePair& pair) {
   at::set_num_threads(static_cast<int>(state.range(0)));
-  const core::FramePair& pair = sweep_pair();
+  const bool fast = state.range(1) == 1;
   registration::EgoMotionOptions ego;
   ego.source = registration::EgoMotion::kIcp;
+  ego.icp.voxel_size = fast ? 0.3 : 0.0;
   infer::RefineOptions refine;
   refine.method = infer::Refinement::kClusters;
+  refine.clusters.max_registered_points = fast ? 1000 : 0;
   registration::ClusterRefinementStats stats;
   for (auto _ : state) {
     infer::FlowPrediction p = infer::predict_rigid(pair, ransac_ground(), ego);
@@ -77,7 +86,94 @@ void BM_RigidClusters120k(benchmark::State& state) {
   state.counters["clusters"] = static_cast<double>(stats.clusters);
   state.counters["refined_points"] = static_cast<double>(stats.points_refined);
 }
-BENCHMARK(BM_RigidClusters120k)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RigidClusters120k(benchmark::State& state) { run_label_free_pipeline(state, sweep_pair()); }
+BENCHMARK(BM_RigidClusters120k)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same on two consecutive real sweeps of the KITTI raw drive 0005 (sweeps 60 and 61, 123k points each, not
+// motion-compensated), where ../shared/realdata is at hand; skipped otherwise.
+void BM_RigidClustersKittiRaw(benchmark::State& state) {
+  static const std::optional<core::FramePair> pair = []() -> std::optional<core::FramePair> {
+    const std::filesystem::path dir = std::filesystem::path(SCENEFLOW_REALDATA_DIR) / "kitti-raw-2011_09_26_drive_0005";
+    if (!std::filesystem::exists(dir / "0000000060.bin.zst")) return std::nullopt;
+    core::FramePair p;
+    p.pos1 = io::read_cloud((dir / "0000000060.bin.zst").string()).xyz;
+    p.pos2 = io::read_cloud((dir / "0000000061.bin.zst").string()).xyz;
+    return p;
+  }();
+  if (!pair) {
+    state.SkipWithError("no real sweeps: ../shared/realdata/kitti-raw-2011_09_26_drive_0005 is absent");
+    return;
+  }
+  run_label_free_pipeline(state, *pair);
+}
+BENCHMARK(BM_RigidClustersKittiRaw)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The pipeline's stages one by one on the same pair, each from the previous stage's output computed once outside
+// the timed loop: where a pair's time goes.
+struct StageInputs {
+  core::Points pos1, pos2;  // non-ground points of both frames
+  registration::RigidMotion ego;
+  core::Points ego_flow;
+};
+
+const StageInputs& stage_inputs() {
+  static const StageInputs inputs = [] {
+    const core::FramePair& pair = sweep_pair();
+    StageInputs in;
+    in.pos1 = core::select_rows(pair.pos1, data::non_ground(pair.pos1, ransac_ground()));
+    in.pos2 = core::select_rows(pair.pos2, data::non_ground(pair.pos2, ransac_ground()));
+    registration::EgoMotionOptions ego;
+    ego.source = registration::EgoMotion::kIcp;
+    in.ego = registration::estimate_ego_motion(pair, in.pos1, in.pos2, ego);
+    in.ego_flow = registration::ego_flow(in.pos1, in.ego);
+    return in;
+  }();
+  return inputs;
+}
+
+// RANSAC ground removal of both frames.
+void BM_StageGround120k(benchmark::State& state) {
+  const core::FramePair& pair = sweep_pair();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(data::non_ground(pair.pos1, ransac_ground()).data());
+    benchmark::DoNotOptimize(data::non_ground(pair.pos2, ransac_ground()).data());
+  }
+  set_counters(state, pair);
+}
+BENCHMARK(BM_StageGround120k)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// ICP ego motion of the non-ground points with its fit (arg 0: voxel of the registered points in mm, 0: every
+// point; arg 1: threads).
+void BM_StageEgoMotion120k(benchmark::State& state) {
+  at::set_num_threads(static_cast<int>(state.range(1)));
+  const StageInputs& in = stage_inputs();
+  registration::EgoMotionOptions ego;
+  ego.source = registration::EgoMotion::kIcp;
+  ego.icp.voxel_size = static_cast<double>(state.range(0)) / 1000.0;
+  for (auto _ : state) {
+    const registration::EgoMotionEstimate e = registration::estimate_ego_motion_fit(core::FramePair(), in.pos1, in.pos2, ego);
+    benchmark::DoNotOptimize(e.motion.translation.data());
+  }
+  state.counters["points1"] = static_cast<double>(in.pos1.rows());
+}
+BENCHMARK(BM_StageEgoMotion120k)->ArgsProduct({{0, 300}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The cluster refinement of the ego flow (arg 0: threads; arg 1: max_registered_points, 0: every point).
+void BM_StageClusters120k(benchmark::State& state) {
+  at::set_num_threads(static_cast<int>(state.range(0)));
+  const StageInputs& in = stage_inputs();
+  registration::ClusterRefinementOptions options;
+  options.max_registered_points = state.range(1);
+  registration::ClusterRefinementStats stats;
+  for (auto _ : state) {
+    const core::Points refined =
+        registration::refine_flow_by_clusters(in.pos1, in.ego_flow, in.pos2, options, &stats, &in.ego);
+    benchmark::DoNotOptimize(refined.data());
+  }
+  state.counters["clusters"] = static_cast<double>(stats.clusters);
+}
+BENCHMARK(BM_StageClusters120k)->ArgsProduct({{1, 2}, {0, 500, 1000}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The clustering alone (registration::euclidean_clusters, the default 1.25 m radius) on the non-ground frame-1
 // points of the same pair, and on a denser cloud: `arg` points on two 120 m walls and 841 boxes within 60 m

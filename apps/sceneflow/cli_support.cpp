@@ -224,6 +224,15 @@ void add_icp_voxel_option(CLI::App* cmd, double& voxel) {
       ->capture_default_str();
 }
 
+void add_icp_search_option(CLI::App* cmd, double& radius) {
+  cmd->add_option("--icp-search", radius,
+                  "Where ICP of the ego motion from the identity fits poorly (highway speed: the sensor moved beyond "
+                  "ICP's reach), search every horizontal translation up to this far (m) for the one that overlaps "
+                  "the sweeps most, start ICP again there, and keep the better fit (0: no search)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 void add_ground_options(CLI::App* cmd, std::string& ground, float& height_threshold, const std::string& help) {
   cmd->add_option("--ground", ground,
                   help + ": none, height, ransac, labels, or map (the same as labels: an Argoverse 2 log's ground "
@@ -280,6 +289,12 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
   cmd->add_option("--cluster-min-points", refine.clusters.min_cluster_points,
                   "--refine clusters: smallest cluster given its own motion")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cluster-max-points", refine.clusters.max_registered_points,
+                  "--refine clusters: register and score each cluster's motions on at most this many of its points, "
+                  "a fixed random subset (0: all), and give the chosen motion to every point; 1000 is about as "
+                  "accurate and several times faster on full sweeps")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--cluster-icp-ratio", refine.clusters.icp_ratio,
                   "--refine clusters: ICP's motion replaces the estimate's where its score is at most this fraction")

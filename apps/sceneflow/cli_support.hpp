@@ -65,6 +65,8 @@ void add_ground_options(CLI::App* cmd, std::string& ground, float& height_thresh
 void add_icp_metric_option(CLI::App* cmd, std::string& metric);
 /// --icp-voxel: IcpOptions::voxel_size of the ego motion's ICP.
 void add_icp_voxel_option(CLI::App* cmd, double& voxel);
+/// --icp-search: the translation search of a poorly fitting ICP ego motion (registration/translation_search.hpp).
+void add_icp_search_option(CLI::App* cmd, double& radius);
 
 /// One log of a log folder, with the name its outputs go under ("" for a single log).
 struct NamedLog {

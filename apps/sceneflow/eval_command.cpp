@@ -38,6 +38,7 @@ struct EvalArgs {
   std::vector<std::string> ego_motions;
   std::string icp_metric = "point-to-plane";
   double icp_voxel = 0.0;
+  double icp_search = registration::TranslationSearchOptions{}.radius;
   std::vector<std::string> refinements;
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   infer::NsfpOptions nsfp;
@@ -322,6 +323,37 @@ void print_label_free(const std::vector<Method>& methods, const std::vector<eval
   }
 }
 
+// The ego motions' fit quality, and where the pairs carry poses, their error.
+void print_ego_motion(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results,
+                      const registration::FitQualityOptions& o) {
+  bool any = false, errors = false;
+  for (const auto& r : results) {
+    any = any || r.ego_fit_scenes > 0;
+    errors = errors || r.ego_error_scenes > 0;
+  }
+  if (!any) return;
+  fmt::print("ego-motion fit: inliers = share of the registered points within {} m of frame 2; poor = below {:.0f} % "
+             "inliers or a horizontal constraint below {}{}\n",
+             o.inlier_distance, 100.0 * o.min_inlier_share, o.min_horizontal_constraint,
+             errors ? fmt::format("; error = mean |T̂·p − T·p| over the scored points against the poses, wrong above {} m",
+                                  eval::kWrongEgoMotion)
+                    : "");
+  const std::size_t w = name_width(methods, 40);
+  fmt::print("{:<{}} {:>8} {:>10} {:>8}", "", w, "pairs", "inliers %", "poor");
+  if (errors) fmt::print(" {:>9} {:>7} {:>15}", "error m", "wrong", "wrong and poor");
+  fmt::print("\n");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const eval::EvalResult& r = results[i];
+    if (r.ego_fit_scenes == 0) continue;
+    fmt::print("{:<{}} {:>8} {:>10.1f} {:>8}", display_name(methods[i]), w, r.ego_fit_scenes,
+               100.0 * r.ego_inlier_share, r.ego_poor);
+    if (errors && r.ego_error_scenes > 0) {
+      fmt::print(" {:>9.4f} {:>7} {:>15}", r.ego_error, r.ego_wrong, r.ego_wrong_flagged);
+    }
+    fmt::print("\n");
+  }
+}
+
 // The moving points' EPE3D by how far their object moved beyond the ego motion (eval::kObjectMotionBinEdges).
 void print_by_object_motion(const std::vector<Method>& methods, const std::vector<eval::EvalResult>& results) {
   bool any = false;
@@ -439,6 +471,7 @@ nlohmann::json journal_header(const EvalArgs& a, const std::vector<std::string>&
             {"features", a.features},
             {"icp_metric", a.icp_metric},
             {"icp_voxel", a.icp_voxel},
+            {"icp_search", a.icp_search},
             {"drop_non_finite", a.drop_non_finite},
             {"threads", global.threads},
             {"nsfp_iterations", a.nsfp.max_iterations},
@@ -480,6 +513,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   inference.device = checked_device(global);
   inference.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   inference.ego.icp.voxel_size = a.icp_voxel;
+  inference.ego.search.radius = a.icp_search;
   nn::configure_allocator();
 
   std::vector<Stage> stages;
@@ -516,7 +550,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     if (b == "zero") {
       add("zero flow", "zero", eval::zero_flow_predictor(ground));
     } else if (b == "icp") {
-      add("ICP rigid", "icp", eval::icp_predictor(ground, inference.ego.icp), registration::EgoMotion::kIcp);
+      add("ICP rigid", "icp", eval::icp_predictor(ground, inference.ego), registration::EgoMotion::kIcp);
     } else if (b == "mean-flow") {
       const std::string from = mean_flow_source(a);
       const Eigen::Vector3f mean = eval::mean_flow(eval::list_pair_files(from), ground);
@@ -595,6 +629,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
   out["ego_motion"] = a.ego_motions.empty() ? std::vector<std::string>{"none"} : a.ego_motions;
   out["icp_metric"] = a.icp_metric;
   out["icp_voxel"] = a.icp_voxel;
+  out["icp_search"] = a.icp_search;
   out["refine"] = a.refinements.empty() ? std::vector<std::string>{"none"} : a.refinements;
   out["deskew_flow"] = a.deskew_flow;
 
@@ -690,6 +725,9 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
             result = eval::evaluate_pair(pair, p, options, scene);
           } else {
             result.name = scene;
+            std::vector<std::uint8_t> scored(p.predicted.size());
+            for (std::size_t i = 0; i < scored.size(); ++i) scored[i] = p.predicted[i] && !p.ground[i];
+            result.ego = eval::check_ego_motion(pair, p, scored, options.ego_fit, false);
           }
           if (measure) {
             std::vector<std::uint8_t> scored(p.predicted.size());
@@ -750,6 +788,7 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     fmt::print("no ground-truth flow: label-free measures only\n");
   }
   print_label_free(methods, results, seconds_per_pair, label_free);
+  print_ego_motion(methods, results, options.ego_fit);
   if (a.by_object_motion) print_by_object_motion(methods, results);
   if (a.per_scene) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
@@ -805,6 +844,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   add_deskew_flow_options(cmd, a->deskew_flow, a->sweep_rate);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
+  add_icp_search_option(cmd, a->icp_search);
   cmd->add_option(
          "--refine", a->refinements,
          "Per-pair refinement after each model and baseline (repeatable, each scored): none, clusters "

@@ -3,6 +3,8 @@
 
 #include <fmt/core.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include "commands.hpp"
 #include "render_support.hpp"
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
@@ -56,6 +59,7 @@ struct InferArgs {
   registration::OdometryOptions odometry;
   std::string icp_metric = "point-to-plane";
   double icp_voxel = 0.0;
+  double icp_search = registration::TranslationSearchOptions{}.radius;
   std::string refine = "none";
   infer::RefineOptions refine_settings;  // --tto-*, --cluster-search
   double max_range = 0.0;
@@ -98,6 +102,34 @@ void write_prediction(const std::string& path, const core::FramePair& pair, cons
     for (std::size_t i = 0; i < colours.size(); ++i) field[i] = colours[i][static_cast<std::size_t>(c)];
   }
   io::write_cloud(path, cloud);
+}
+
+// The ego motion beside the pair's output (`<flow file>.ego.json`: T, and where it was registered its fit), and a
+// warning on stderr where that fit is poor: a wrong ego motion is never silent.
+void report_ego_motion(const std::string& name, const infer::FlowPrediction& p, const std::string& flow_path) {
+  if (!p.ego_motion) return;
+  std::string why;
+  const bool poor = p.ego_fit && registration::is_poor(*p.ego_fit, registration::FitQualityOptions{}, &why);
+  if (poor) {
+    fmt::print(stderr, "sceneflow: warning: {}: the ego motion fits poorly ({}); it may be wrong\n", name, why);
+  }
+  if (flow_path.empty()) return;
+  const Eigen::Matrix4d m = p.ego_motion->matrix();
+  nlohmann::json j;
+  j["ego_motion"] = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) j["ego_motion"].push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  if (p.ego_fit) {
+    j["fit"] = {{"inlier_share", p.ego_fit->inlier_share},
+                {"rmse_m", p.ego_fit->rmse},
+                {"constraint_xyz", {p.ego_fit->constraint.x(), p.ego_fit->constraint.y(), p.ego_fit->constraint.z()}},
+                {"weakest_constraint", p.ego_fit->weakest},
+                {"registered_points", p.ego_fit->source_points},
+                {"poor", poor}};
+    if (poor) j["fit"]["why"] = why;
+  }
+  const std::string text = j.dump(2) + "\n";
+  io::write_file_atomically(fs::path(flow_path).replace_extension(".ego.json").string(),
+                            std::vector<std::uint8_t>(text.begin(), text.end()));
 }
 
 // The pair labeled by the estimate instead of its ground truth, for training without labels: the clouds, their
@@ -156,6 +188,7 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   o.ego.source = registration::parse_ego_motion(a.ego_motion == "odometry" ? "poses" : a.ego_motion, "--ego-motion");
   o.ego.icp.metric = registration::parse_icp_metric(a.icp_metric, "--icp-metric");
   o.ego.icp.voxel_size = a.icp_voxel;
+  o.ego.search.radius = a.icp_search;
   o.max_range_m = a.max_range;
   o.fov_deg = a.fov;
   o.gate_threshold = a.gate_threshold;
@@ -220,6 +253,7 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
     const core::FramePair pair = jobs[i].read();
     const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
+    report_ego_motion(jobs[i].name, p, jobs[i].flow_path);
     if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
     if (!jobs[i].pseudo_path.empty()) io::write_kitti_sceneflow(jobs[i].pseudo_path, pseudo_labelled(pair, p));
     if (assets) frames.push_back(viewer_frame(jobs[i].name, pair, {{"prediction", p.flow}}, options.ground));
@@ -395,6 +429,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
     write_prediction(a.output, pair, p);
     fmt::print("wrote {}\n", a.output);
   }
+  report_ego_motion(fs::path(a.inputs[0]).filename().string(), p, a.output);
   if (!a.render.empty()) {
     render_prediction(a.render, pair, p, options);
     fmt::print("wrote {}\n", a.render);
@@ -464,6 +499,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   add_deskew_flow_options(cmd, a->deskew_flow, a->sweep_rate);
   add_icp_metric_option(cmd, a->icp_metric);
   add_icp_voxel_option(cmd, a->icp_voxel);
+  add_icp_search_option(cmd, a->icp_search);
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
   add_passes_option(cmd, a->passes);

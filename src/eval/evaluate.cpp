@@ -64,10 +64,8 @@ Predictor zero_flow_predictor(data::GroundRemovalOptions ground) {
   };
 }
 
-Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp) {
-  registration::EgoMotionOptions ego;
+Predictor icp_predictor(data::GroundRemovalOptions ground, registration::EgoMotionOptions ego) {
   ego.source = registration::EgoMotion::kIcp;
-  ego.icp = icp;
   return [ground, ego](const core::FramePair& pair) { return infer::predict_rigid(pair, ground, ego); };
 }
 
@@ -171,6 +169,40 @@ Predictor oracle_rigid_predictor(data::GroundRemovalOptions ground, float moving
   };
 }
 
+nlohmann::json ego_check_to_json(const EgoMotionCheck& check) {
+  nlohmann::json j = {{"poor", check.poor}};
+  if (check.fit) {
+    j["inlier_share"] = check.fit->inlier_share;
+    j["rmse_m"] = check.fit->rmse;
+    j["constraint_xyz"] = {check.fit->constraint.x(), check.fit->constraint.y(), check.fit->constraint.z()};
+    j["weakest_constraint"] = check.fit->weakest;
+    j["registered_points"] = check.fit->source_points;
+  }
+  if (check.error) j["error_m"] = *check.error;
+  return j;
+}
+
+EgoMotionCheck ego_check_from_json(const nlohmann::json& j) {
+  try {
+    EgoMotionCheck check;
+    check.poor = j.at("poor").get<bool>();
+    if (j.contains("inlier_share")) {
+      registration::RegistrationFit fit;
+      fit.inlier_share = j.at("inlier_share").get<double>();
+      fit.rmse = j.at("rmse_m").get<double>();
+      const auto& c = j.at("constraint_xyz");
+      fit.constraint = Eigen::Vector3d(c.at(0).get<double>(), c.at(1).get<double>(), c.at(2).get<double>());
+      fit.weakest = j.at("weakest_constraint").get<double>();
+      fit.source_points = j.at("registered_points").get<std::int64_t>();
+      check.fit = fit;
+    }
+    if (j.contains("error_m")) check.error = j.at("error_m").get<double>();
+    return check;
+  } catch (const nlohmann::json::exception& e) {
+    throw core::Error(std::string("malformed ego-motion record: ") + e.what());
+  }
+}
+
 nlohmann::json SubsetSummary::to_json() const {
   nlohmann::json j = {{"per_point", sums_to_json(per_point)}, {"scenes", scenes}};
   j["per_scene_mean"] = {{"epe", scene_epe},
@@ -208,6 +240,16 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
     j["label_free"] = label_free.to_json(LabelFreeOptions{});
     j["label_free"]["scenes"] = label_free_scenes;
   }
+  if (ego_fit_scenes > 0 || ego_error_scenes > 0) {
+    j["ego_motion"] = {{"fit_scenes", ego_fit_scenes},
+                       {"poor_fits", ego_poor},
+                       {"mean_inlier_share", ego_inlier_share},
+                       {"error_scenes", ego_error_scenes},
+                       {"mean_error_m", ego_error},
+                       {"wrong_threshold_m", kWrongEgoMotion},
+                       {"wrong", ego_wrong},
+                       {"wrong_flagged", ego_wrong_flagged}};
+  }
   if (with_scenes) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& s : scenes) {
@@ -218,6 +260,7 @@ nlohmann::json EvalResult::to_json(bool with_scenes) const {
                       {"static", sums_to_json(s.statics)}});
       if (s.three_way) list.back()["three_way"] = s.three_way->to_json();
       if (s.bucketed) list.back()["bucketed_mean_dynamic"] = s.bucketed->to_json()["mean_dynamic_normalized_epe"];
+      if (s.ego) list.back()["ego_motion"] = ego_check_to_json(*s.ego);
     }
     j["per_scene"] = list;
   }
@@ -271,7 +314,30 @@ SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPredicti
   }
   scene.three_way = three_way_sums(pair, p.flow, scored, options.three_way);
   scene.bucketed = bucketed_sums(pair, p.flow, scored, options.bucketed);
+  scene.ego = check_ego_motion(pair, p, scored, options.ego_fit, true);
   return scene;
+}
+
+std::optional<EgoMotionCheck> check_ego_motion(const core::FramePair& pair, const infer::FlowPrediction& p,
+                                               const std::vector<std::uint8_t>& scored,
+                                               const registration::FitQualityOptions& options, bool with_error) {
+  if (!p.ego_motion) return std::nullopt;
+  EgoMotionCheck check;
+  check.fit = p.ego_fit;
+  check.poor = p.ego_fit && registration::is_poor(*p.ego_fit, options);
+  if (with_error && pair.ego_motion) {
+    const core::Points off =
+        p.ego_motion->apply(pair.pos1) - registration::RigidMotion::from_matrix(*pair.ego_motion).apply(pair.pos1);
+    double sum = 0;
+    std::int64_t count = 0;
+    for (Eigen::Index i = 0; i < off.rows(); ++i) {
+      if (static_cast<std::size_t>(i) < scored.size() && !scored[static_cast<std::size_t>(i)]) continue;
+      sum += off.row(i).norm();
+      ++count;
+    }
+    if (count > 0) check.error = sum / static_cast<double>(count);
+  }
+  return check;
 }
 
 EvalResult summarise(std::vector<SceneResult> scenes) {
@@ -300,7 +366,21 @@ EvalResult summarise(std::vector<SceneResult> scenes) {
       ++r.label_free_scenes;
       r.label_free.add(*s.label_free);
     }
+    if (s.ego && s.ego->fit) {
+      ++r.ego_fit_scenes;
+      r.ego_poor += s.ego->poor ? 1 : 0;
+      r.ego_inlier_share += s.ego->fit->inlier_share;
+    }
+    if (s.ego && s.ego->error) {
+      ++r.ego_error_scenes;
+      r.ego_error += *s.ego->error;
+      const bool wrong = *s.ego->error > kWrongEgoMotion;
+      r.ego_wrong += wrong ? 1 : 0;
+      r.ego_wrong_flagged += wrong && s.ego->poor ? 1 : 0;
+    }
   }
+  if (r.ego_fit_scenes > 0) r.ego_inlier_share /= static_cast<double>(r.ego_fit_scenes);
+  if (r.ego_error_scenes > 0) r.ego_error /= static_cast<double>(r.ego_error_scenes);
   finish(r.all);
   finish(r.moving);
   finish(r.statics);

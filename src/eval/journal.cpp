@@ -142,6 +142,7 @@ nlohmann::json scene_to_json(const SceneResult& scene) {
     j["label_free"] = {distances_json(scene.label_free->next_sweep), distances_json(scene.label_free->cycle),
                        distances_json(scene.label_free->static_consistency)};
   }
+  if (scene.ego) j["ego_motion"] = ego_check_to_json(*scene.ego);
   return j;
 }
 
@@ -173,6 +174,7 @@ SceneResult scene_from_json(const nlohmann::json& j) {
       }
       s.label_free = LabelFreeSums{distances_from(l[0]), distances_from(l[1]), distances_from(l[2])};
     }
+    if (j.contains("ego_motion")) s.ego = ego_check_from_json(j["ego_motion"]);
     return s;
   } catch (const nlohmann::json::exception& e) {
     throw core::Error(std::string("malformed scene record: ") + e.what());

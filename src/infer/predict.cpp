@@ -282,7 +282,9 @@ NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& 
   core::Points all2 = core::select_rows(pair.pos2, in.keep2);
   if (options.ego.source != registration::EgoMotion::kNone) {
     // Registered on every non-ground point, whatever range the network covers.
-    in.ego = registration::estimate_ego_motion(pair, all1, all2, options.ego);
+    const registration::EgoMotionEstimate estimate = registration::estimate_ego_motion_fit(pair, all1, all2, options.ego);
+    in.ego = estimate.motion;
+    in.ego_fit = estimate.fit;
     all2 = in.ego->inverse().apply(all2);
   }
   // The network's domain: points within max_range_m and fov_deg (frame 2 in frame-1 coordinates when
@@ -339,6 +341,7 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
 
   FlowPrediction result;
   if (compensated) result.ego_motion = ego;
+  result.ego_fit = input.ego_fit;
   const std::int64_t n1 = pair.pos1.rows();
   result.flow = core::Points::Zero(n1, 3);
   result.predicted.assign(static_cast<std::size_t>(n1), 0);

@@ -57,10 +57,11 @@ FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemo
   p.predicted.assign(n, 1);
   p.ground.assign(n, 1);
   for (std::int64_t i : keep1) p.ground[static_cast<std::size_t>(i)] = 0;
-  const registration::RigidMotion motion =
-      registration::estimate_ego_motion(pair, core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), ego);
-  p.flow = registration::ego_flow(pair.pos1, motion);
-  p.ego_motion = motion;
+  const registration::EgoMotionEstimate estimate = registration::estimate_ego_motion_fit(
+      pair, core::select_rows(pair.pos1, keep1), core::select_rows(pair.pos2, keep2), ego);
+  p.flow = registration::ego_flow(pair.pos1, estimate.motion);
+  p.ego_motion = estimate.motion;
+  p.ego_fit = estimate.fit;
   return p;
 }
 

@@ -4,6 +4,9 @@ add_library(sceneflow_registration
   rigid_motion.cpp
   point_index.cpp
   icp.cpp
+  fit_quality.cpp
+  translation_search.cpp
+  subsample.cpp
   clusters.cpp
   ego_motion.cpp
   flow_motion.cpp

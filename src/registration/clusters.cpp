@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <functional>
 #include <numeric>
 #include <optional>
@@ -11,6 +12,7 @@
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/registration/point_index.hpp"
+#include "sceneflow/registration/subsample.hpp"
 
 namespace sceneflow::registration {
 
@@ -281,15 +283,16 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
                                                     : std::vector<ClusterSummary>{};
   // Every point of a cluster gets the cluster's motion (`placed`: the cluster's points moved by it).
   const auto assign = [&](const std::vector<std::int64_t>& rows, const core::Points& source,
-                          const core::Points& placed) {
+                          const core::Points& placed, ClusterRefinementStats& local) {
     const core::Points displaced = placed - source;
     for (std::size_t k = 0; k < rows.size(); ++k) refined.row(rows[k]) = displaced.row(static_cast<Eigen::Index>(k));
     ++local.clusters;
     local.points_refined += static_cast<std::int64_t>(rows.size());
   };
   // One cluster's motion (`rows` of pos1), then, where it leaves a part of the cluster unexplained, its parts'.
-  const std::function<void(const std::vector<std::int64_t>&, double, int)> refine_cluster =
-      [&](const std::vector<std::int64_t>& rows, double radius, int depth) {
+  // Clusters touch disjoint rows of `refined`, so they are refined in parallel, each counting into its own stats.
+  const std::function<void(const std::vector<std::int64_t>&, double, int, ClusterRefinementStats&)> refine_cluster =
+      [&](const std::vector<std::int64_t>& rows, double radius, int depth, ClusterRefinementStats& local) {
     const core::Points source = core::select_rows(pos1, rows);
     const core::Points moved = source + core::select_rows(flow, rows);
     const core::Points at_ego = ego_motion ? ego_motion->apply(source) : core::Points();
@@ -298,24 +301,27 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
         ego_motion && still_by_estimate(rows, moved, at_ego, informed, options.min_estimated_motion);
     const bool by_extent = ego_motion && !by_estimate && still_by_extent(source, options.max_extent);
     if (by_estimate || by_extent) {
-      assign(rows, source, at_ego);
+      assign(rows, source, at_ego, local);
       ++local.ego_kept;
       local.still_by_estimate += by_estimate ? 1 : 0;
       local.still_by_extent += by_extent ? 1 : 0;
       return;
     }
     const RigidMotion fit = fit_rigid_motion(source, moved);
-    RigidMotion icp = icp_rigid_motion(source, target, options.icp, fit);
-    const double fit_score = capped_mean_distance(fit.apply(source), target, options.score_cap);
-    double icp_score = capped_mean_distance(icp.apply(source), target, options.score_cap);
+    // Registered and scored on a random subset of a large cluster: a wall's thousands of points pin its motion no
+    // better than a thousand of them do.
+    const core::Points sample = subsample(source, options.max_registered_points);
+    RigidMotion icp = icp_rigid_motion(sample, target, options.icp, fit);
+    const double fit_score = capped_mean_distance(fit.apply(sample), target, options.score_cap);
+    double icp_score = capped_mean_distance(icp.apply(sample), target, options.score_cap);
     bool from_hypothesis = false;
     const core::Points base_placed = ego_motion ? at_ego : fit.apply(source);
     const RigidMotion& base = ego_motion ? *ego_motion : fit;
     for (const Eigen::Vector3f& shift : hypotheses(base_placed, clusters2, options)) {
       RigidMotion start = base;
       start.translation += shift;
-      const RigidMotion candidate = icp_rigid_motion(source, target, options.icp, start);
-      const double score = capped_mean_distance(candidate.apply(source), target, options.score_cap);
+      const RigidMotion candidate = icp_rigid_motion(sample, target, options.icp, start);
+      const double score = capped_mean_distance(candidate.apply(sample), target, options.score_cap);
       if (score < icp_score) {
         icp = candidate;
         icp_score = score;
@@ -328,7 +334,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const RigidMotion* chosen = &fit;
     bool use_icp = false;
     if (ego_motion) {
-      const double ego_score = capped_mean_distance(at_ego, target, options.score_cap);
+      const double ego_score = capped_mean_distance(ego_motion->apply(sample), target, options.score_cap);
       use_icp = icp_score < fit_score;
       if (std::min(fit_score, icp_score) > options.icp_ratio * ego_score) {
         chosen = ego_motion;
@@ -375,7 +381,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
             refined.row(rows[k]) = whole.row(static_cast<Eigen::Index>(k));  // in no part: the cluster's motion
           }
         }
-        for (const auto& part : part_rows) refine_cluster(part, 0.5 * radius, depth + 1);
+        for (const auto& part : part_rows) refine_cluster(part, 0.5 * radius, depth + 1, local);
         double departure = 0;
         for (std::size_t k = 0; k < rows.size(); ++k) {
           departure += (refined.row(rows[k]) - whole.row(static_cast<Eigen::Index>(k))).norm();
@@ -391,12 +397,39 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       pull_towards(placed, source, target, options);
       ++local.nonrigid;
     }
-    assign(rows, source, placed);
+    assign(rows, source, placed, local);
     local.icp_chosen += use_icp ? 1 : 0;
     local.hypothesis_chosen += use_icp && from_hypothesis ? 1 : 0;
     local.ego_kept += chosen == ego_motion ? 1 : 0;
   };
-  for (const auto& rows : members) refine_cluster(rows, options.cluster_radius, 0);
+  // Largest first (the clustering's order), handed out one at a time: a wall's cluster costs as much as dozens of
+  // cars'.
+  std::vector<ClusterRefinementStats> per_cluster(members.size());
+  const auto clusters = static_cast<std::int64_t>(members.size());
+  std::exception_ptr failure;  // an exception must not leave a parallel region
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t c = 0; c < clusters; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    try {
+      refine_cluster(members[k], options.cluster_radius, 0, per_cluster[k]);
+    } catch (...) {
+#pragma omp critical(sceneflow_cluster_failure)
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
+  for (const ClusterRefinementStats& s : per_cluster) {
+    local.clusters += s.clusters;
+    local.icp_chosen += s.icp_chosen;
+    local.ego_kept += s.ego_kept;
+    local.still_by_estimate += s.still_by_estimate;
+    local.still_by_extent += s.still_by_extent;
+    local.unconstrained += s.unconstrained;
+    local.hypothesis_chosen += s.hypothesis_chosen;
+    local.points_refined += s.points_refined;
+    local.split += s.split;
+    local.nonrigid += s.nonrigid;
+  }
   if (stats) *stats = local;
   return refined;
 }

@@ -22,16 +22,46 @@ std::string to_string(EgoMotion source) {
 
 RigidMotion estimate_ego_motion(const core::FramePair& pair, const core::Points& pos1, const core::Points& pos2,
                                 const EgoMotionOptions& options) {
+  return estimate_ego_motion_fit(pair, pos1, pos2, options).motion;
+}
+
+namespace {
+
+EgoMotionEstimate register_pair(const core::Points& pos1, const core::Points& pos2, const EgoMotionOptions& options) {
+  EgoMotionEstimate estimate;
+  if (pos1.rows() == 0 || pos2.rows() == 0) return estimate;
+  const PointIndex target(pos2);
+  const core::Points source =
+      options.icp.voxel_size > 0 ? voxel_centroids(pos1, options.icp.voxel_size) : pos1;
+  estimate.motion = icp_rigid_motion(source, target, options.icp, RigidMotion());
+  estimate.fit = registration_fit(source, target, estimate.motion, options.fit);
+  if (options.search.radius <= 0 || !is_poor(*estimate.fit, options.fit)) return estimate;
+  RigidMotion start;
+  start.translation = search_translation(pos1, pos2, options.search).translation;
+  const RigidMotion found = icp_rigid_motion(source, target, options.icp, start);
+  const RegistrationFit fit = registration_fit(source, target, found, options.fit);
+  if (fit.inlier_share > estimate.fit->inlier_share) {
+    estimate.motion = found;
+    estimate.fit = fit;
+    estimate.searched = true;
+  }
+  return estimate;
+}
+
+}  // namespace
+
+EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
+                                          const core::Points& pos2, const EgoMotionOptions& options) {
   switch (options.source) {
     case EgoMotion::kNone:
       return {};
     case EgoMotion::kIcp:
-      return icp_rigid_motion(pos1, pos2, options.icp);
+      return register_pair(pos1, pos2, options);
     case EgoMotion::kPoses:
       if (!pair.ego_motion) {
         throw core::Error("the pair carries no sensor poses (ego_motion), which ego motion 'poses' needs; use 'icp'");
       }
-      return RigidMotion::from_matrix(*pair.ego_motion);
+      return {RigidMotion::from_matrix(*pair.ego_motion), std::nullopt, false};
   }
   return {};
 }

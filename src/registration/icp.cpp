@@ -36,6 +36,31 @@ class TargetNormals {
         state_(static_cast<std::size_t>(tree.size()), kUnknown),
         normals_(static_cast<std::size_t>(tree.size())) {}
 
+  // Fits the normals of the target points `indices` not fitted yet, in parallel: the first Gauss-Newton step meets
+  // most of them at once.
+  void prepare(const std::vector<std::int64_t>& indices) {
+    std::vector<std::int64_t> todo;
+    for (const std::int64_t i : indices) {
+      auto& s = state_[static_cast<std::size_t>(i)];
+      if (s == kUnknown) {
+        s = kPending;
+        todo.push_back(i);
+      }
+    }
+    const auto n = static_cast<std::int64_t>(todo.size());
+#pragma omp parallel if (n > 512)
+    {
+      std::vector<std::int64_t> scratch;
+#pragma omp for schedule(static)
+      for (std::int64_t k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(todo[static_cast<std::size_t>(k)]);
+        state_[i] = fit_surface_normal(tree_, static_cast<std::int64_t>(i), neighbours_, scratch, normals_[i])
+                        ? kSurface
+                        : kNoSurface;
+      }
+    }
+  }
+
   // The unit normal at target point i, or nullptr where its neighbourhood is not a surface.
   const Eigen::Vector3d* at(std::int64_t i) {
     const auto k = static_cast<std::size_t>(i);
@@ -46,7 +71,7 @@ class TargetNormals {
   }
 
  private:
-  enum State : unsigned char { kUnknown, kSurface, kNoSurface };
+  enum State : unsigned char { kUnknown, kPending, kSurface, kNoSurface };
 
   const PointIndex& tree_;
   int neighbours_;
@@ -161,20 +186,28 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
     limit = o.final_distance;
   }
   std::vector<std::int64_t> matched_source, matched_target;
+  std::vector<std::int64_t> nearest(static_cast<std::size_t>(source.rows()));
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     const core::Points moved = motion.apply(source);
     matched_source.clear();
     matched_target.clear();
     const double limit2 = limit * limit;
-    for (Eigen::Index i = 0; i < moved.rows(); ++i) {
+    // The nearest-neighbour queries are most of ICP's time, and independent: in parallel over the cores (a cluster's
+    // few hundred points stay on one), gathered in source order so the fit is the same on any number of threads.
+    const Eigen::Index rows = moved.rows();
+#pragma omp parallel for schedule(static) if (rows > 2048)
+    for (Eigen::Index i = 0; i < rows; ++i) {
       const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
       const PointIndex::Neighbour n = tree.nearest(query);
-      if (n.index >= 0 && n.dist2 <= limit2) {
-        matched_source.push_back(i);
-        matched_target.push_back(n.index);
-      }
+      nearest[static_cast<std::size_t>(i)] = n.index >= 0 && static_cast<double>(n.dist2) <= limit2 ? n.index : -1;
+    }
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      if (nearest[static_cast<std::size_t>(i)] < 0) continue;
+      matched_source.push_back(i);
+      matched_target.push_back(nearest[static_cast<std::size_t>(i)]);
     }
     if (matched_source.size() < 3) break;
+    if (normals) normals->prepare(matched_target);
     const RigidMotion next =
         o.metric == IcpMetric::kPointToPlane
             ? plane_step(moved, target, matched_source, matched_target, *normals, motion, o.robust_scale)

@@ -587,6 +587,45 @@ double method_epe(const nlohmann::json& j, const std::string& name) {
   return 0;
 }
 
+TEST(Cli, AHighwaySpeedEgoMotionIsSearchedForAndAPoorFitNeverSilent) {
+  const std::string dir = temp_dir("highway");
+  {
+    std::ofstream config(dir + "/fast.json");
+    config << R"({"world": {"ego_speed_mps": [24, 26]}})";
+  }
+  const CliRun sim =
+      run("simulate --preset kitti-like --config " + dir + "/fast.json --seed 5 --train 0 --test 1 --out " + dir + "/data");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const auto parse = [](const std::string& path) {
+    std::ifstream in(path);
+    return nlohmann::json::parse(in);
+  };
+  const std::string pair = dir + "/data/test/000000.npz";
+  // Without the search, ICP from the identity slides metres along the street: a warning, and the record says so.
+  const CliRun off = run("infer " + pair + " --ground labels --ego-motion icp --icp-search 0 -o " + dir + "/off.npy");
+  ASSERT_EQ(off.code, 0) << off.output;
+  EXPECT_NE(off.output.find("warning: 000000.npz: the ego motion fits poorly"), std::string::npos) << off.output;
+  const nlohmann::json bad = parse(dir + "/off.ego.json");
+  EXPECT_EQ(bad["fit"]["poor"], true);
+  EXPECT_LT(bad["fit"]["inlier_share"].get<double>(), 0.65);
+  // With it (the default), the motion is found: no warning, and the flow's error is centimetres.
+  const CliRun on = run("infer " + pair + " --ground labels --ego-motion icp -o " + dir + "/on.npy");
+  ASSERT_EQ(on.code, 0) << on.output;
+  EXPECT_EQ(on.output.find("warning"), std::string::npos) << on.output;
+  const nlohmann::json good = parse(dir + "/on.ego.json");
+  EXPECT_EQ(good["fit"]["poor"], false);
+  // The static world moves 2.4-2.6 m backwards in the sensor's frame; the slid estimate fell well short of it.
+  const double found = good["ego_motion"][0][3].get<double>(), slid = bad["ego_motion"][0][3].get<double>();
+  EXPECT_NEAR(found, -2.5, 0.15);
+  EXPECT_GT(std::abs(found - slid), 0.5);
+  const CliRun eval = run("eval " + dir + "/data/test --baseline icp --icp-search 0 --json " + dir + "/eval.json");
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("ego-motion fit"), std::string::npos) << eval.output;
+  const nlohmann::json e = parse(dir + "/eval.json")["methods"][0]["ego_motion"];
+  EXPECT_EQ(e["wrong"], 1);
+  EXPECT_EQ(e["wrong_flagged"], 1);
+}
+
 TEST(Cli, DeskewFlowRecoversRollingShutterSweepsFlowAndNeedsAnEgoMotion) {
   const std::string dir = temp_dir("deskew_flow");
   {

@@ -109,6 +109,43 @@ TEST(EvaluatePair, MovingPointsAreBinnedByTheirObjectsMotionBeyondTheEgoMotion) 
   EXPECT_EQ(binned, static_cast<std::int64_t>(own.size()));
 }
 
+TEST(EvaluatePair, ChecksTheEgoMotionAgainstThePairsPoses) {
+  core::FramePair pair = four_points();
+  pair.ego_motion = Eigen::Matrix4d::Identity();
+  (*pair.ego_motion)(0, 3) = 1.0;
+  infer::FlowPrediction p = prediction(*pair.flow, {1, 1, 1, 1}, {0, 0, 0, 1});
+  // Without an ego motion there is nothing to check.
+  EXPECT_FALSE(evaluate_pair(pair, p, {}, "a").ego.has_value());
+  // 0.3 m too far along x and turned by 90 degrees about z: point i (at x = i) is off by |(0.3 - i, i)|.
+  registration::RigidMotion wrong;
+  wrong.rotation << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  wrong.translation = Eigen::Vector3f(1.3f, 0.f, 0.f);
+  p.ego_motion = wrong;
+  registration::RegistrationFit fit;
+  fit.inlier_share = 0.4;
+  fit.constraint = Eigen::Vector3d(0.3, 0.6, 0.1);
+  p.ego_fit = fit;
+  const SceneResult s = evaluate_pair(pair, p, {}, "a");
+  ASSERT_TRUE(s.ego && s.ego->error);
+  // Scored: points 0-2 (3 is ground).
+  const double expected = (0.3 + std::hypot(0.7, 1.0) + std::hypot(1.7, 2.0)) / 3.0;
+  EXPECT_NEAR(*s.ego->error, expected, 1e-6);
+  EXPECT_TRUE(s.ego->poor);
+  // Summed: one wrong and poor pair, one exact pair with a good fit.
+  p.ego_motion = registration::RigidMotion::from_matrix(*pair.ego_motion);
+  fit.inlier_share = 0.9;
+  p.ego_fit = fit;
+  const EvalResult r = summarise({s, evaluate_pair(pair, p, {}, "b")});
+  EXPECT_EQ(r.ego_fit_scenes, 2);
+  EXPECT_EQ(r.ego_poor, 1);
+  EXPECT_NEAR(r.ego_inlier_share, 0.65, 1e-12);
+  EXPECT_EQ(r.ego_error_scenes, 2);
+  EXPECT_NEAR(r.ego_error, expected / 2, 1e-6);
+  EXPECT_EQ(r.ego_wrong, 1);
+  EXPECT_EQ(r.ego_wrong_flagged, 1);
+  EXPECT_EQ(r.to_json(false)["ego_motion"]["wrong_flagged"], 1);
+}
+
 TEST(Summarise, PerPointTotalsDifferFromPerSceneMeans) {
   // Scene A: one point with error 1; scene B: three exact points.
   SceneResult a, b;

@@ -73,7 +73,15 @@ bool same(const BucketedSums& a, const BucketedSums& b) {
   return true;
 }
 
+bool same(const EgoMotionCheck& a, const EgoMotionCheck& b) {
+  if (a.poor != b.poor || a.error != b.error || a.fit.has_value() != b.fit.has_value()) return false;
+  return !a.fit || (a.fit->inlier_share == b.fit->inlier_share && a.fit->rmse == b.fit->rmse &&
+                    a.fit->constraint == b.fit->constraint && a.fit->weakest == b.fit->weakest &&
+                    a.fit->source_points == b.fit->source_points);
+}
+
 bool same(const SceneResult& a, const SceneResult& b) {
+  if (a.ego.has_value() != b.ego.has_value() || (a.ego && !same(*a.ego, *b.ego))) return false;
   if (a.bucketed.has_value() != b.bucketed.has_value() || (a.bucketed && !same(*a.bucketed, *b.bucketed))) {
     return false;
   }
@@ -103,6 +111,23 @@ std::string temp_path(const std::string& name) {
 std::string contents(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(EvalJournal, EgoMotionChecksRoundTripExactly) {
+  SceneResult s = scene("000007.npz", 1.0, false);
+  registration::RegistrationFit fit;
+  fit.inlier_share = 0.123456789012345;
+  fit.rmse = 0.0871;
+  fit.constraint = Eigen::Vector3d(0.3, 0.6, 0.1);
+  fit.weakest = 0.0999;
+  fit.source_points = 12345;
+  s.ego = EgoMotionCheck{fit, true, 1.25};
+  EXPECT_TRUE(same(scene_from_json(nlohmann::json::parse(scene_to_json(s).dump())), s));
+  s.ego = EgoMotionCheck{std::nullopt, false, std::nullopt};  // poses: no fit, no error
+  EXPECT_TRUE(same(scene_from_json(nlohmann::json::parse(scene_to_json(s).dump())), s));
+  nlohmann::json broken = scene_to_json(s);
+  broken["ego_motion"].erase("poor");
+  EXPECT_THROW(scene_from_json(broken), core::Error);
 }
 
 TEST(EvalJournal, SceneRecordsRoundTripExactly) {

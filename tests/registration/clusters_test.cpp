@@ -1,6 +1,7 @@
 #include "sceneflow/registration/clusters.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <array>
@@ -319,6 +320,77 @@ TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoCluster
   const core::Points local = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
   EXPECT_EQ(stats.hypothesis_chosen, 0);
   EXPECT_GT((local.topRows(1500) - truth_car).rowwise().norm().mean(), 0.5);
+}
+
+// Many small boxes, half of them moving: enough clusters for every thread to get several.
+struct ManyClusters {
+  core::Points pos1, pos2, flow;
+  std::vector<RigidMotion> truth;
+};
+
+ManyClusters many_clusters(int points = 400) {
+  ManyClusters m;
+  const int boxes = 24;
+  m.pos1.resize(boxes * points, 3);
+  m.pos2.resize(boxes * points, 3);
+  for (int b = 0; b < boxes; ++b) {
+    const Eigen::Vector3f lo(6.f * static_cast<float>(b % 6), 6.f * static_cast<float>(b / 6), 0.2f);
+    const Eigen::Vector3f hi = lo + Eigen::Vector3f(3.f, 1.5f, 1.4f);
+    const RigidMotion motion =
+        b % 2 ? test::yaw_motion(0.02f, Eigen::Vector3f(0.5f + 0.05f * static_cast<float>(b), 0.2f, 0.f)) : RigidMotion();
+    m.truth.push_back(motion);
+    m.pos1.middleRows(points * b, points) = box_surface(lo, hi, points, 10 + static_cast<std::uint64_t>(b), 2);
+    m.pos2.middleRows(points * b, points) =
+        motion.apply(box_surface(lo, hi, points, 100 + static_cast<std::uint64_t>(b), 2));
+  }
+  m.flow = core::Points::Zero(m.pos1.rows(), 3);
+  return m;
+}
+
+TEST(ClusterRefinement, GivesTheSameFlowOnAnyNumberOfThreads) {
+  const ManyClusters m = many_clusters();
+  const RigidMotion ego;
+  ClusterRefinementStats one_stats, two_stats;
+  omp_set_num_threads(1);
+  const core::Points one = refine_flow_by_clusters(m.pos1, m.flow, m.pos2, {}, &one_stats, &ego);
+  omp_set_num_threads(2);
+  const core::Points two = refine_flow_by_clusters(m.pos1, m.flow, m.pos2, {}, &two_stats, &ego);
+  EXPECT_EQ((one - two).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(one_stats.clusters, 24);
+  EXPECT_EQ(two_stats.clusters, one_stats.clusters);
+  EXPECT_EQ(two_stats.icp_chosen, one_stats.icp_chosen);
+  EXPECT_EQ(two_stats.ego_kept, one_stats.ego_kept);
+  // And it is right: the moving boxes get their motion (to the few centimetres point-to-point ICP reaches on 400
+  // resampled points; zero flow is 0.5 m or more off there), the still ones keep the ego motion.
+  for (int b = 0; b < 24; ++b) {
+    const core::Points p = m.pos1.middleRows(400 * b, 400);
+    EXPECT_LT((two.middleRows(400 * b, 400) - (m.truth[static_cast<std::size_t>(b)].apply(p) - p)).rowwise().norm().mean(),
+              0.06)
+        << "box " << b;
+  }
+}
+
+TEST(ClusterRefinement, RegistersLargeClustersOnAnEvenSubsetOfTheirPoints) {
+  // Densely sampled boxes, registered on a quarter of their points.
+  const ManyClusters m = many_clusters(2000);
+  const RigidMotion ego;
+  ClusterRefinementOptions few;
+  few.max_registered_points = 500;
+  ClusterRefinementStats stats;
+  const core::Points all = refine_flow_by_clusters(m.pos1, m.flow, m.pos2, {}, nullptr, &ego);
+  const core::Points some = refine_flow_by_clusters(m.pos1, m.flow, m.pos2, few, &stats, &ego);
+  EXPECT_EQ(stats.points_refined, m.pos1.rows());  // every point still gets its cluster's motion
+  for (int b = 0; b < 24; ++b) {
+    const core::Points p = m.pos1.middleRows(2000 * b, 2000);
+    const core::Points truth = m.truth[static_cast<std::size_t>(b)].apply(p) - p;
+    const double error_all = (all.middleRows(2000 * b, 2000) - truth).rowwise().norm().mean();
+    const double error_some = (some.middleRows(2000 * b, 2000) - truth).rowwise().norm().mean();
+    // Fewer points resample each face more coarsely, and point-to-point ICP's bias grows: a few centimetres
+    // here, against half a metre or more for zero flow on the moving boxes.
+    EXPECT_LT(error_all, 0.03) << "box " << b;
+    EXPECT_LT(error_some, 0.05) << "box " << b;
+  }
+  EXPECT_GT((all - some).cwiseAbs().maxCoeff(), 0.f);  // registered on other points, so not bit for bit
 }
 
 TEST(ClusterRefinement, SplitsACarDrivingPastAParkedOneIntoTwoMotions) {

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "sceneflow/core/error.hpp"
+#include "street_fixture.hpp"
 #include "support/rigid_motions.hpp"
 
 namespace sceneflow::registration {
@@ -112,6 +113,66 @@ TEST(EgoMotion, ParsesItsNamesAndRejectsOthers) {
   } catch (const core::ConfigError& e) {
     EXPECT_EQ(e.key(), "data.ego_motion");
   }
+}
+
+// The sensor drives 2.5 m forward along a wall-lined street between the sweeps (25 m/s at 10 Hz).
+struct HighwayPair {
+  RigidMotion truth = yaw_motion(0.003f, {-2.5f, 0.1f, 0.f});
+  core::Points pos1 = test::street_sweep(RigidMotion(), 1);
+  core::Points pos2 = test::street_sweep(truth, 2);
+};
+
+double error_of(const RigidMotion& found, const RigidMotion& truth, const core::Points& points) {
+  return (found.apply(points) - truth.apply(points)).rowwise().norm().mean();
+}
+
+TEST(EgoMotion, IcpFromTheIdentitySlidesAlongTheStreetAndSaysSo) {
+  const HighwayPair h;
+  EgoMotionOptions o;
+  o.source = EgoMotion::kIcp;
+  o.icp.voxel_size = 0.3;
+  o.search.radius = 0;
+  const EgoMotionEstimate e = estimate_ego_motion_fit(core::FramePair(), h.pos1, h.pos2, o);
+  EXPECT_GT(error_of(e.motion, h.truth, h.pos1), 0.5);
+  ASSERT_TRUE(e.fit.has_value());
+  EXPECT_TRUE(is_poor(*e.fit, o.fit));
+  EXPECT_FALSE(e.searched);
+}
+
+TEST(EgoMotion, TheTranslationSearchFindsTheHighwayMotion) {
+  const HighwayPair h;
+  EgoMotionOptions o;
+  o.source = EgoMotion::kIcp;
+  o.icp.voxel_size = 0.3;
+  const EgoMotionEstimate e = estimate_ego_motion_fit(core::FramePair(), h.pos1, h.pos2, o);
+  EXPECT_LT(error_of(e.motion, h.truth, h.pos1), 0.05);
+  EXPECT_TRUE(e.searched);
+  ASSERT_TRUE(e.fit.has_value());
+  EXPECT_FALSE(is_poor(*e.fit, o.fit)) << e.fit->inlier_share << " " << e.fit->constraint.transpose();
+  // estimate_ego_motion gives the same motion.
+  EXPECT_TRUE(estimate_ego_motion(core::FramePair(), h.pos1, h.pos2, o).translation.isApprox(e.motion.translation));
+}
+
+TEST(EgoMotion, ASmallMotionIsNotSearched) {
+  const RigidMotion truth = yaw_motion(0.01f, {-0.8f, 0.05f, 0.f});
+  const core::Points pos1 = test::street_sweep(RigidMotion(), 1), pos2 = test::street_sweep(truth, 2);
+  EgoMotionOptions o;
+  o.source = EgoMotion::kIcp;
+  o.icp.voxel_size = 0.3;
+  const EgoMotionEstimate e = estimate_ego_motion_fit(core::FramePair(), pos1, pos2, o);
+  EXPECT_FALSE(e.searched);
+  EXPECT_LT(error_of(e.motion, truth, pos1), 0.05);
+  // ... and is exactly what ICP from the identity gives.
+  const RigidMotion plain = icp_rigid_motion(pos1, pos2, o.icp);
+  EXPECT_TRUE(plain.translation.isApprox(e.motion.translation));
+  EXPECT_TRUE(plain.rotation.isApprox(e.motion.rotation));
+}
+
+TEST(EgoMotion, PosesCarryNoFit) {
+  const Scene s = make_scene();
+  EgoMotionOptions o;
+  o.source = EgoMotion::kPoses;
+  EXPECT_FALSE(estimate_ego_motion_fit(s.pair, s.pair.pos1, s.pair.pos2, o).fit.has_value());
 }
 
 }  // namespace

@@ -24,6 +24,7 @@
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/metrics/flow_metrics.hpp"
 #include "sceneflow/nn/flownet3d.hpp"
+#include "sceneflow/registration/fit_quality.hpp"
 #include "sceneflow/registration/icp.hpp"
 
 namespace sceneflow::eval {
@@ -35,9 +36,10 @@ using Predictor = std::function<infer::FlowPrediction(const core::FramePair& pai
 Predictor model_predictor(nn::FlowNet3D model, infer::InferenceOptions options);
 /// Zero flow for every point; points removed by `ground` are flagged as ground.
 Predictor zero_flow_predictor(data::GroundRemovalOptions ground);
-/// The rigid motion of point-to-point ICP from the non-ground pos1 onto the non-ground pos2, applied to
-/// every point; the prediction carries it as its ego motion (the default of the cluster refinement).
-Predictor icp_predictor(data::GroundRemovalOptions ground, registration::IcpOptions icp = {});
+/// The rigid motion of ICP from the non-ground pos1 onto the non-ground pos2 (registration::estimate_ego_motion_fit
+/// under `ego`, whose source is set to kIcp), applied to every point; the prediction carries it as its ego motion
+/// (the default of the cluster refinement) and its fit.
+Predictor icp_predictor(data::GroundRemovalOptions ground, registration::EgoMotionOptions ego = {});
 
 /// Neural Scene Flow Prior (infer/nsfp.hpp) fitted to the non-ground points of both frames, every non-ground
 /// point scored at full resolution; ground points are flagged as ground.
@@ -82,6 +84,22 @@ struct SubsetSummary {
 /// method's error on moving objects comes from: slow movers that look static, or fast ones beyond a matcher's reach.
 inline constexpr std::array<double, 5> kObjectMotionBinEdges = {0.0, 0.25, 0.5, 1.0, 1.5};
 
+/// A method's ego motion on one pair: how well it registers the sweeps (where it was registered) and, where the pair
+/// carries the sensor's poses, how far it is off.
+struct EgoMotionCheck {
+  std::optional<registration::RegistrationFit> fit;
+  bool poor = false;  ///< registration::is_poor of the fit (the warning `infer` gives)
+  /// m: mean over the scored points p of |T̂·p − T·p|, T̂ the method's ego motion and T the pair's poses.
+  std::optional<double> error;
+};
+
+/// The check as JSON and back (eval --json, the journal); from_json throws core::Error on a malformed record.
+nlohmann::json ego_check_to_json(const EgoMotionCheck& check);
+EgoMotionCheck ego_check_from_json(const nlohmann::json& j);
+
+/// A pair's error above this (m) counts as a wrong ego motion in EvalResult.
+inline constexpr double kWrongEgoMotion = 0.2;
+
 struct SceneResult {
   std::string name;
   metrics::FlowErrorSums all, moving, statics;
@@ -92,6 +110,7 @@ struct SceneResult {
   std::optional<ThreeWayResult> three_way;  ///< when the pair has foreground labels (three_way.hpp)
   std::optional<BucketedSums> bucketed;     ///< when the pair has per-point classes (bucketed.hpp)
   std::optional<LabelFreeSums> label_free;  ///< when measured (label_free.hpp): every pair of an unlabeled log
+  std::optional<EgoMotionCheck> ego;        ///< when the method had an ego motion
 };
 
 struct EvalOptions {
@@ -99,6 +118,7 @@ struct EvalOptions {
   bool drop_non_finite = false;
   ThreeWayOptions three_way;
   BucketedOptions bucketed;
+  registration::FitQualityOptions ego_fit;  ///< what counts as a poor ego-motion fit
 };
 
 struct EvalResult {
@@ -114,6 +134,12 @@ struct EvalResult {
   std::int64_t bucketed_scenes = 0;
   LabelFreeSums label_free;  ///< point-weighted over the scenes that have one
   std::int64_t label_free_scenes = 0;
+  /// Ego motion: pairs with a fit, of which poor; the mean inlier share; pairs with a known error, its mean, the
+  /// pairs more than kWrongEgoMotion off, and of those the ones whose fit was poor (the warning caught them).
+  std::int64_t ego_fit_scenes = 0, ego_poor = 0;
+  double ego_inlier_share = 0;
+  std::int64_t ego_error_scenes = 0, ego_wrong = 0, ego_wrong_flagged = 0;
+  double ego_error = 0;
 
   nlohmann::json to_json(bool with_scenes = true) const;
 };
@@ -126,6 +152,12 @@ EvalResult evaluate(const std::vector<std::string>& files, const Predictor& pred
 /// Scores one pair (exposed for tests): `name` labels the scene.
 SceneResult evaluate_pair(const core::FramePair& pair, const infer::FlowPrediction& prediction,
                           const EvalOptions& options, const std::string& name);
+
+/// The check of `prediction`'s ego motion on `pair` (absent when it has none): its fit, whether that is poor under
+/// `options`, and with `with_error` and the pair's poses, its mean error over the `scored` points [N1].
+std::optional<EgoMotionCheck> check_ego_motion(const core::FramePair& pair, const infer::FlowPrediction& prediction,
+                                               const std::vector<std::uint8_t>& scored,
+                                               const registration::FitQualityOptions& options, bool with_error);
 
 /// Sums the scenes into the per-point and per-scene summaries.
 EvalResult summarise(std::vector<SceneResult> scenes);

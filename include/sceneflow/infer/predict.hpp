@@ -97,6 +97,8 @@ struct FlowPrediction {
   std::vector<std::uint8_t> from_network;
   /// The ego motion T the network's input was compensated by (absent without compensation).
   std::optional<registration::RigidMotion> ego_motion;
+  /// How well that ego motion registers the sweeps, where it was registered (ICP; absent for poses).
+  std::optional<registration::RegistrationFit> ego_fit;
 };
 
 /// Runs `model` (switched to eval mode, no gradients) on the pair. Both
@@ -118,6 +120,7 @@ struct NetworkInput {
   /// The domain points' colours, with options.features color (else empty)
   std::optional<core::Points> color1, color2;
   std::optional<registration::RigidMotion> ego;  ///< with compensation
+  std::optional<registration::RegistrationFit> ego_fit;  ///< its fit, where it was registered
 };
 
 /// The input of predict_flow (ground removal, ego motion, domain, centring). Throws as predict_flow does.

@@ -24,6 +24,9 @@ struct ClusterRefinementOptions {
   std::int64_t min_cluster_points = 10;
   /// ICP of each cluster into frame 2, started from the rigid fit of its flow.
   IcpOptions icp = {30, 1.0, 0.2, 0.8, 1e-5, IcpMetric::kPointToPoint};
+  /// A cluster's motions are registered and scored on at most this many of its points, a fixed-seed random subset
+  /// (subsample.hpp; 0: all of them); its every point then gets the chosen motion.
+  std::int64_t max_registered_points = 0;
   /// A motion's score: the mean over the cluster of the distance from each moved point to its nearest
   /// frame-2 point, capped at this value (m), so that points with no counterpart (occlusion) do not decide.
   double score_cap = 0.5;

@@ -13,8 +13,10 @@
 #include <string>
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/registration/fit_quality.hpp"
 #include "sceneflow/registration/icp.hpp"
 #include "sceneflow/registration/rigid_motion.hpp"
+#include "sceneflow/registration/translation_search.hpp"
 
 namespace sceneflow::registration {
 
@@ -32,6 +34,18 @@ std::string to_string(EgoMotion source);
 struct EgoMotionOptions {
   EgoMotion source = EgoMotion::kNone;
   IcpOptions icp;
+  /// kIcp: where ICP from the identity fits poorly (fit below), ICP again from the translation this search finds,
+  /// and the better fit is kept (search.radius 0: no search).
+  TranslationSearchOptions search;
+  /// kIcp: the fit quality every estimate carries, and what counts as poor.
+  FitQualityOptions fit;
+};
+
+/// An ego motion and, where it was registered (kIcp), how well it fits.
+struct EgoMotionEstimate {
+  RigidMotion motion;
+  std::optional<RegistrationFit> fit;
+  bool searched = false;  ///< ICP started from the translation search (its fit was the better one)
 };
 
 /// The ego motion of `pair` under `options`: the identity for kNone; for kIcp, ICP from `pos1` onto `pos2`
@@ -39,6 +53,12 @@ struct EgoMotionOptions {
 /// Throws core::Error when kPoses is asked for and the pair carries no poses.
 RigidMotion estimate_ego_motion(const core::FramePair& pair, const core::Points& pos1, const core::Points& pos2,
                                 const EgoMotionOptions& options);
+
+/// The same with its fit quality: for kIcp, ICP from the identity (on one point per options.icp.voxel_size voxel
+/// of pos1 where that is set); where is_poor says that fit is poor and options.search.radius > 0, ICP again from
+/// search_translation's answer, keeping the fit with more inliers. The fit is measured on the registered points.
+EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
+                                          const core::Points& pos2, const EgoMotionOptions& options);
 
 /// The pair with frame 2 mapped into frame 1 by T⁻¹ and its flow (if any) replaced by the residual; labels,
 /// colours and dt are kept, and ego_motion becomes the identity (what is left to compensate).
