@@ -173,7 +173,7 @@ void BM_StageClusters120k(benchmark::State& state) {
   }
   state.counters["clusters"] = static_cast<double>(stats.clusters);
 }
-BENCHMARK(BM_StageClusters120k)->ArgsProduct({{1, 2}, {0, 500, 1000}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StageClusters120k)->ArgsProduct({{1, 2}, {0, 1000, 2000}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The clustering alone (registration::euclidean_clusters, the default 1.25 m radius) on the non-ground frame-1
 // points of the same pair, and on a denser cloud: `arg` points on two 120 m walls and 841 boxes within 60 m

@@ -247,9 +247,11 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
   metrics::FlowErrorSums total;
   bool labeled = false;
   std::int64_t points = 0;
+  std::vector<double> latencies;  // s per pair, from reading it to its last output
   const auto start = std::chrono::steady_clock::now();
   ProgressDisplay progress("infer", global);
   for (std::size_t i = 0; i < jobs.size(); ++i) {
+    const auto pair_start = std::chrono::steady_clock::now();
     const core::FramePair pair = jobs[i].read();
     const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
@@ -262,13 +264,20 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
       total.add(score(pair, p));
     }
     points += pair.pos1.rows();
+    latencies.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - pair_start).count());
     progress.update(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(jobs.size()));
   }
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double pairs = static_cast<double>(std::max<std::size_t>(1, jobs.size()));
-  fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair, peak memory {:.2f} GB\n", jobs.size(),
-             static_cast<double>(points) / pairs, seconds / pairs, static_cast<double>(peak_memory_bytes()) / 1e9);
+  std::sort(latencies.begin(), latencies.end());
+  const auto quantile = [&](double q) {
+    return latencies.empty() ? 0.0 : latencies[static_cast<std::size_t>(q * static_cast<double>(latencies.size() - 1))];
+  };
+  fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair ({:.2f} pairs/s; latency median {:.0f} ms, 90th "
+             "percentile {:.0f} ms, reading included), peak memory {:.2f} GB\n",
+             jobs.size(), static_cast<double>(points) / pairs, seconds / pairs, pairs / std::max(seconds, 1e-9),
+             1e3 * quantile(0.5), 1e3 * quantile(0.9), static_cast<double>(peak_memory_bytes()) / 1e9);
   if (labeled) print_metrics(fmt::format("{} pairs", jobs.size()), total);
   if (assets) {
     write_view(view, frames, *assets);

@@ -61,9 +61,12 @@ Plane fit_ground_plane(const Points& points, const RansacOptions& options) {
   std::mt19937_64 rng(options.seed);
   std::uniform_int_distribution<std::size_t> pick(0, candidates.size() - 1);
 
-  std::size_t best_count = 0;
-  Plane best;
-  for (int it = 0; it < options.iterations; ++it) {
+  // The hypotheses are drawn in order from the seed, scored in parallel (the inlier counts are the time), and the
+  // first with the most inliers wins: the same plane on any number of threads.
+  const auto iterations = static_cast<std::size_t>(options.iterations);
+  std::vector<Plane> planes(iterations);
+  std::vector<std::uint8_t> usable(iterations, 0);
+  for (std::size_t it = 0; it < iterations; ++it) {
     const Eigen::Vector3f a = points.row(candidates[pick(rng)]).transpose();
     const Eigen::Vector3f b = points.row(candidates[pick(rng)]).transpose();
     const Eigen::Vector3f c = points.row(candidates[pick(rng)]).transpose();
@@ -73,14 +76,27 @@ Plane fit_ground_plane(const Points& points, const RansacOptions& options) {
     normal /= norm;
     if (normal.z() < 0) normal = -normal;
     if (normal.z() < min_normal_z) continue;
-    Plane plane{normal, -normal.dot(a)};
+    planes[it] = Plane{normal, -normal.dot(a)};
+    usable[it] = 1;
+  }
+  std::vector<std::size_t> counts(iterations, 0);
+  const auto n_iterations = static_cast<std::int64_t>(iterations);
+#pragma omp parallel for schedule(static) if (candidates.size() * iterations > 100000)
+  for (std::int64_t it = 0; it < n_iterations; ++it) {
+    const auto k = static_cast<std::size_t>(it);
+    if (!usable[k]) continue;
     std::size_t count = 0;
     for (std::int64_t i : candidates) {
-      if (std::abs(plane.distance(points.row(i).transpose())) <= options.inlier_distance) ++count;
+      if (std::abs(planes[k].distance(points.row(i).transpose())) <= options.inlier_distance) ++count;
     }
-    if (count > best_count) {
-      best_count = count;
-      best = plane;
+    counts[k] = count;
+  }
+  std::size_t best_count = 0;
+  Plane best;
+  for (std::size_t it = 0; it < iterations; ++it) {
+    if (usable[it] && counts[it] > best_count) {
+      best_count = counts[it];
+      best = planes[it];
     }
   }
   if (best_count < 3) throw core::Error("ground plane fit: no plane within the tilt limit was found");

@@ -342,6 +342,7 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   FlowPrediction result;
   if (compensated) result.ego_motion = ego;
   result.ego_fit = input.ego_fit;
+  result.non_ground2 = input.keep2;
   const std::int64_t n1 = pair.pos1.rows();
   result.flow = core::Points::Zero(n1, 3);
   result.predicted.assign(static_cast<std::size_t>(n1), 0);

@@ -62,6 +62,7 @@ FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemo
   p.flow = registration::ego_flow(pair.pos1, estimate.motion);
   p.ego_motion = estimate.motion;
   p.ego_fit = estimate.fit;
+  p.non_ground2 = keep2;
   return p;
 }
 
@@ -118,7 +119,9 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
     refine_rigid(pair.pos1, rows1, ground_rows, prediction, options.rigid);
   }
   if (!uses_clusters(options.method)) return {};
-  const data::Indices rows2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
+  const data::Indices rows2 = !prediction.non_ground2.empty()
+                                  ? prediction.non_ground2
+                                  : data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
   // Only a network's own flow says which clusters are still (min_estimated_motion); a flow made without one
   // (a baseline) informs no point, so every cluster is searched.
   std::vector<std::uint8_t> informed(rows1.size(), 0);

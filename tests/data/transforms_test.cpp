@@ -1,6 +1,7 @@
 #include "sceneflow/data/transforms.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -57,6 +58,18 @@ TEST(FitGroundPlane, RecoversTiltedPlaneAmongObstacles) {
   const Indices kept = off_plane(p, plane, 0.15f);
   ASSERT_EQ(kept.size(), 1000u);
   EXPECT_EQ(kept.front(), 3000);
+}
+
+TEST(FitGroundPlane, FindsTheSamePlaneOnAnyNumberOfThreads) {
+  const Points p = scene_with_ground(30000, 10000, 8);
+  RansacOptions options;
+  options.candidate_max_z = 5.f;
+  omp_set_num_threads(1);
+  const Plane one = fit_ground_plane(p, options);
+  omp_set_num_threads(2);
+  const Plane two = fit_ground_plane(p, options);
+  EXPECT_EQ(one.normal, two.normal);
+  EXPECT_EQ(one.offset, two.offset);
 }
 
 TEST(FitGroundPlane, RejectsTooFewCandidates) {

@@ -99,6 +99,9 @@ struct FlowPrediction {
   std::optional<registration::RigidMotion> ego_motion;
   /// How well that ego motion registers the sweeps, where it was registered (ICP; absent for poses).
   std::optional<registration::RegistrationFit> ego_fit;
+  /// The rows of frame 2 the ground rule kept, where the prediction found them (the refinement then does not look
+  /// for frame 2's ground again; empty: not found).
+  data::Indices non_ground2;
 };
 
 /// Runs `model` (switched to eval mode, no gradients) on the pair. Both

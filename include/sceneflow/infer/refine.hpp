@@ -46,7 +46,8 @@ struct RefineOptions {
 ///   prediction.ego_motion. It gives that motion's flow to the points whose flow agrees with it, to the predicted
 ///   points the network did not give a flow itself and to the ground points (whatever the ground rule gave them).
 /// - In the clusters step the predicted non-ground frame-1 points are refined against the non-ground frame-2
-///   points, ground removed by `ground` as for the prediction; ground points and points without a prediction keep
+///   points (prediction.non_ground2 where the prediction found them, else ground removed by `ground`, which must be
+///   the prediction's rule); ground points and points without a prediction keep
 ///   their flow. The points the network gave a flow itself (prediction.from_network) are the ones the clusters'
 ///   min_estimated_motion listens to.
 /// Returns what the clusters refinement did (zeros without it). Throws core::Error when the prediction does not
