@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,6 +22,7 @@
 #include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/infer/stream.hpp"
 #include "sceneflow/io/arrays.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/io/npy.hpp"
@@ -236,6 +238,20 @@ void write_view(const std::string& path, const std::vector<viz::ViewerFrame>& fr
   viz::write_viewer_html(path, frames, o, assets);
 }
 
+// One line for a many-pair run: pairs, points, time per pair, pairs/s, latency (median, 90th percentile; `latency`
+// says from when), peak memory.
+void print_run_summary(std::vector<double> latencies, std::int64_t points, double seconds, const std::string& latency) {
+  const double pairs = static_cast<double>(std::max<std::size_t>(1, latencies.size()));
+  std::sort(latencies.begin(), latencies.end());
+  const auto quantile = [&](double q) {
+    return latencies.empty() ? 0.0 : latencies[static_cast<std::size_t>(q * static_cast<double>(latencies.size() - 1))];
+  };
+  fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair ({:.2f} pairs/s; latency median {:.0f} ms, 90th "
+             "percentile {:.0f} ms, {}), peak memory {:.2f} GB\n",
+             latencies.size(), static_cast<double>(points) / pairs, seconds / pairs, pairs / std::max(seconds, 1e-9),
+             1e3 * quantile(0.5), 1e3 * quantile(0.9), latency, static_cast<double>(peak_memory_bytes()) / 1e9);
+}
+
 // Folder of pair files or driving log: every pair, its outputs, then one line of time per pair and peak memory,
 // and the metrics over the pairs with ground truth.
 void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const GlobalOptions& global,
@@ -269,20 +285,73 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
   }
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double pairs = static_cast<double>(std::max<std::size_t>(1, jobs.size()));
-  std::sort(latencies.begin(), latencies.end());
-  const auto quantile = [&](double q) {
-    return latencies.empty() ? 0.0 : latencies[static_cast<std::size_t>(q * static_cast<double>(latencies.size() - 1))];
-  };
-  fmt::print("{} pairs, {:.0f} points per pair: {:.2f} s per pair ({:.2f} pairs/s; latency median {:.0f} ms, 90th "
-             "percentile {:.0f} ms, reading included), peak memory {:.2f} GB\n",
-             jobs.size(), static_cast<double>(points) / pairs, seconds / pairs, pairs / std::max(seconds, 1e-9),
-             1e3 * quantile(0.5), 1e3 * quantile(0.9), static_cast<double>(peak_memory_bytes()) / 1e9);
+  print_run_summary(latencies, points, seconds, "reading included");
   if (labeled) print_metrics(fmt::format("{} pairs", jobs.size()), total);
   if (assets) {
     write_view(view, frames, *assets);
     fmt::print("wrote {}\n", view);
   }
+}
+
+// The label-free pipeline streamed over each log (infer/stream.hpp): every sweep read once, the next one read
+// while the current pair is computed, its ground found once, the odometry carried from sweep to sweep. The flows
+// are those of the pair-by-pair path; the outputs are the flows (and their .ego.json) under --out.
+void infer_stream(const std::vector<NamedLog>& logs, const InferArgs& a, const GlobalOptions& global,
+                  const infer::InferenceOptions& options, const infer::RefineOptions& refine) {
+  std::int64_t total = 0, points = 0;
+  for (const NamedLog& l : logs) total += l.log.num_pairs();
+  std::vector<double> latencies;
+  const auto start = std::chrono::steady_clock::now();
+  ProgressDisplay progress("infer", global);
+  for (const NamedLog& l : logs) {
+    infer::StreamOptions o;
+    o.ground = options.ground;
+    o.refine = refine;
+    o.odometry = a.odometry;
+    o.odometry.deskew = a.deskew == "on" || (a.deskew == "auto" && l.log.format() == io::LogFormat::kKitti);
+    infer::LabelFreeStream stream(o);
+    const fs::path out = a.output.empty() ? fs::path() : fs::path(a.output) / l.name;
+    if (!out.empty()) fs::create_directories(out);
+    const std::int64_t sweeps = l.log.size();
+    const auto read = [&log = l.log](std::int64_t k) { return log.sweep(k).xyz; };
+    std::future<core::Points> next = std::async(std::launch::async, read, 0);
+    double sigma = 0, matched = 0;
+    for (std::int64_t k = 0; k < sweeps; ++k) {
+      core::Points sweep = next.get();
+      const auto arrived = std::chrono::steady_clock::now();
+      if (k + 1 < sweeps) next = std::async(std::launch::async, read, k + 1);
+      const std::string& name = l.log.sweeps()[static_cast<std::size_t>(std::max<std::int64_t>(0, k - 1))].name;
+      const std::optional<infer::StreamPair> p = [&] {
+        try {
+          return stream.push(std::move(sweep));
+        } catch (const core::FileError&) {
+          throw;
+        } catch (const core::Error& e) {
+          throw core::FileError(l.log.sweeps()[static_cast<std::size_t>(k)].path, e.what());
+        }
+      }();
+      sigma += stream.last_step().sigma;
+      if (k > 0 && stream.last_step().source_points > 0) {
+        matched += static_cast<double>(stream.last_step().correspondences) / stream.last_step().source_points;
+      }
+      if (!p) continue;
+      const std::string flow_path = out.empty() ? "" : (out / (name + ".npy")).string();
+      if (!flow_path.empty()) write_prediction(flow_path, p->pair, p->prediction);
+      report_ego_motion(l.name.empty() ? name : l.name + "/" + name, p->prediction, flow_path);
+      points += p->pair.pos1.rows();
+      latencies.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - arrived).count());
+      progress.update(static_cast<std::int64_t>(latencies.size()), total);
+    }
+    fmt::print(stderr,
+               "odometry{}: {} sweeps, streamed{}; mean threshold {:.3f} m, {:.0f} % of the source points within the "
+               "final distance of the map\n",
+               l.name.empty() ? "" : " (" + l.name + ")", sweeps, o.odometry.deskew ? ", deskewed" : "",
+               sigma / static_cast<double>(std::max<std::int64_t>(1, sweeps)),
+               100 * matched / std::max<double>(1.0, static_cast<double>(sweeps - 1)));
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  print_run_summary(latencies, points, seconds, "from a sweep's arrival, its reading overlapped");
 }
 
 // The pairs of consecutive sweeps of every log: <sweep name>.npy / .png under --out / --render (a subfolder per
@@ -389,6 +458,15 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   if (batch) {
     // A driving log, or a folder of pair files: one output per pair in --out (a folder).
     if (auto logs = open_logs(a.inputs[0], a.format, a.scene, read)) {
+      // Without a network, under the odometry, the label-free pipeline streams over the log; whatever needs the
+      // pairs themselves (pictures, the viewer, pseudo-labels, labels or a map for the ground) goes pair by pair.
+      const bool streams = model == nullptr && a.ego_motion == "odometry" && !deskew && a.render.empty() &&
+                           a.view.empty() && a.pseudo_labels.empty() &&
+                           options.ground.method != data::GroundRemoval::kLabels;
+      if (streams) {
+        infer_stream(*logs, a, global, options, refine);
+        return;
+      }
       infer_pairs(log_jobs(*logs, a, global), model, global, options, refine, deskew, a.view);
     } else {
       if (a.ego_motion == "odometry") {

@@ -4,6 +4,7 @@ add_library(sceneflow_infer
   test_time.cpp
   nsfp.cpp
   deskew.cpp
+  stream.cpp
 )
 add_library(sceneflow::infer ALIAS sceneflow_infer)
 sceneflow_target_defaults(sceneflow_infer)

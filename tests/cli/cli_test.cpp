@@ -579,6 +579,32 @@ TEST(Cli, InferRunsOverALogWithoutANetwork) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/flow/s2.npy"));  // the last sweep starts no pair
 }
 
+TEST(Cli, InferStreamsTheLabelFreePipelineOverALogWithTheFlowsOfThePairByPairPath) {
+  const std::string dir = temp_dir("infer_stream");
+  const CliRun sim = run("simulate --preset nuscenes-like --seed 2 --train 0 --val 0 --test 1 --sweeps 4 --out " + dir +
+                         "/data");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const std::string log = dir + "/data/test/seq_0000/sweeps";
+  const std::string common = "infer --format sweeps " + log +
+                             " --ground ransac --ego-motion odometry --refine clusters --cluster-max-points 1000 -o ";
+  // Streamed (no network, under the odometry) ...
+  const CliRun streamed = run(common + dir + "/streamed");
+  ASSERT_EQ(streamed.code, 0) << streamed.output;
+  EXPECT_NE(streamed.output.find("3 pairs"), std::string::npos) << streamed.output;
+  EXPECT_NE(streamed.output.find("its reading overlapped"), std::string::npos) << streamed.output;
+  // ... and pair by pair (pseudo-labels need the pairs themselves): the same flows, to the byte.
+  const CliRun paired = run(common + dir + "/paired --pseudo-labels " + dir + "/pseudo");
+  ASSERT_EQ(paired.code, 0) << paired.output;
+  EXPECT_NE(paired.output.find("reading included"), std::string::npos) << paired.output;
+  for (const char* name : {"000000.pcd", "000001.pcd", "000002.pcd"}) {  // named after frame t's sweep
+    const std::string a_path = dir + "/streamed/" + name + ".npy", b_path = dir + "/paired/" + name + ".npy";
+    ASSERT_TRUE(std::filesystem::exists(a_path)) << a_path;
+    EXPECT_EQ(io::read_file_bytes(a_path), io::read_file_bytes(b_path)) << name;
+    EXPECT_TRUE(std::filesystem::exists(dir + "/streamed/" + name + ".ego.json")) << name;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/streamed/000003.pcd.npy"));  // the last sweep starts no pair
+}
+
 double method_epe(const nlohmann::json& j, const std::string& name) {
   for (const auto& m : j["methods"]) {
     if (m["name"] == name) return m["all"]["per_point"]["epe"].get<double>();
