@@ -4,7 +4,8 @@
 # Outputs: experiments/realtime/*.txt and *.json. Takes about 15 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-sf=build/apps/sceneflow/sceneflow
+sf=${SCENEFLOW_BUILD_DIR:-build}/apps/sceneflow/sceneflow
+[[ -x "$sf" ]] || SCENEFLOW_TARGETS=sceneflow scripts/build.sh
 data=out/realtime-data
 res=experiments/realtime
 real=../shared/realdata

@@ -725,9 +725,8 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
             result = eval::evaluate_pair(pair, p, options, scene);
           } else {
             result.name = scene;
-            std::vector<std::uint8_t> scored(p.predicted.size());
-            for (std::size_t i = 0; i < scored.size(); ++i) scored[i] = p.predicted[i] && !p.ground[i];
-            result.ego = eval::check_ego_motion(pair, p, scored, options.ego_fit, false);
+            // A log's poses (or the odometry's, which replace them) are no ground truth: the fit only.
+            result.ego = eval::check_ego_motion(pair, p, {}, options.ego_fit, false);
           }
           if (measure) {
             std::vector<std::uint8_t> scored(p.predicted.size());

@@ -49,8 +49,13 @@ bool refines_flow(Refinement refinement) { return uses_rigid(refinement) || uses
 FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemovalOptions& ground,
                              const registration::EgoMotionOptions& ego) {
   if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
-  const data::Indices keep1 = data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels));
-  const data::Indices keep2 = data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2));
+  return predict_rigid(pair, data::non_ground(pair.pos1, ground, data::ground_labels(pair.labels)),
+                       data::non_ground(pair.pos2, ground, data::ground_labels(pair.labels2)), ego);
+}
+
+FlowPrediction predict_rigid(const core::FramePair& pair, data::Indices keep1, data::Indices keep2,
+                             const registration::EgoMotionOptions& ego) {
+  if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
   if (keep1.empty() || keep2.empty()) throw core::Error("inference: no points left after ground removal");
   const auto n = static_cast<std::size_t>(pair.pos1.rows());
   FlowPrediction p;
@@ -62,7 +67,7 @@ FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemo
   p.flow = registration::ego_flow(pair.pos1, estimate.motion);
   p.ego_motion = estimate.motion;
   p.ego_fit = estimate.fit;
-  p.non_ground2 = keep2;
+  p.non_ground2 = std::move(keep2);
   return p;
 }
 

@@ -1,6 +1,7 @@
 #include "sceneflow/infer/stream.hpp"
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/io/poses.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::infer {
@@ -19,34 +20,20 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   data::Indices non_ground = data::non_ground(sweep, options_.ground);
   if (non_ground.empty()) throw core::Error("inference: no points left after ground removal");
   // Registered only once the sweep is known to be usable, so that a bad sweep leaves the odometry as it was.
-  const registration::OdometryStep step = odometry_.register_sweep(sweep);
-  last_step_ = step;
-  Sweep current{std::move(sweep), std::move(non_ground), step.pose};
+  last_step_ = odometry_.register_sweep(sweep);
+  Sweep current{std::move(sweep), std::move(non_ground), last_step_.pose};
   if (!previous_) {
     previous_ = std::move(current);
     return std::nullopt;
   }
   StreamPair out;
-  out.pair.pos1 = previous_->points;
+  out.pair.pos1 = std::move(previous_->points);  // replaced by the current sweep below
   out.pair.pos2 = current.points;
-  // pose_j⁻¹·pose_i, sensor-i coordinates to sensor-j ones, with the rigid inverse [Rᵀ −Rᵀt] as io::relative_motion
-  // computes it for the pair-by-pair path, so that both give the same flow to the last bit.
-  Eigen::Matrix4d inverse = Eigen::Matrix4d::Identity();
-  const Eigen::Matrix3d rt = current.pose.topLeftCorner<3, 3>().transpose();
-  inverse.topLeftCorner<3, 3>() = rt;
-  inverse.topRightCorner<3, 1>() = -rt * current.pose.topRightCorner<3, 1>();
-  out.pair.ego_motion = inverse * previous_->pose;
-  // predict_rigid under the poses, from the ground masks found when each sweep arrived.
-  FlowPrediction& p = out.prediction;
-  const auto n = static_cast<std::size_t>(out.pair.pos1.rows());
-  p.predicted.assign(n, 1);
-  p.ground.assign(n, 1);
-  for (const std::int64_t i : previous_->non_ground) p.ground[static_cast<std::size_t>(i)] = 0;
-  const registration::RigidMotion motion = registration::RigidMotion::from_matrix(*out.pair.ego_motion);
-  p.flow = registration::ego_flow(out.pair.pos1, motion);
-  p.ego_motion = motion;
-  p.non_ground2 = current.non_ground;
-  refine_prediction(out.pair, p, options_.ground, options_.refine);
+  out.pair.ego_motion = io::relative_motion(previous_->pose, current.pose);  // as the pair-by-pair path has it
+  registration::EgoMotionOptions poses;
+  poses.source = registration::EgoMotion::kPoses;
+  out.prediction = predict_rigid(out.pair, previous_->non_ground, current.non_ground, poses);
+  refine_prediction(out.pair, out.prediction, options_.ground, options_.refine);
   previous_ = std::move(current);
   return out;
 }

@@ -257,6 +257,20 @@ void pull_towards(core::Points& placed, const core::Points& source, const PointI
   }
 }
 
+ClusterRefinementStats& ClusterRefinementStats::operator+=(const ClusterRefinementStats& o) {
+  clusters += o.clusters;
+  icp_chosen += o.icp_chosen;
+  ego_kept += o.ego_kept;
+  still_by_estimate += o.still_by_estimate;
+  still_by_extent += o.still_by_extent;
+  unconstrained += o.unconstrained;
+  hypothesis_chosen += o.hypothesis_chosen;
+  points_refined += o.points_refined;
+  split += o.split;
+  nonrigid += o.nonrigid;
+  return *this;
+}
+
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options, ClusterRefinementStats* stats,
                                      const RigidMotion* ego_motion, const std::vector<std::uint8_t>* informed) {
@@ -418,18 +432,7 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     }
   }
   if (failure) std::rethrow_exception(failure);
-  for (const ClusterRefinementStats& s : per_cluster) {
-    local.clusters += s.clusters;
-    local.icp_chosen += s.icp_chosen;
-    local.ego_kept += s.ego_kept;
-    local.still_by_estimate += s.still_by_estimate;
-    local.still_by_extent += s.still_by_extent;
-    local.unconstrained += s.unconstrained;
-    local.hypothesis_chosen += s.hypothesis_chosen;
-    local.points_refined += s.points_refined;
-    local.split += s.split;
-    local.nonrigid += s.nonrigid;
-  }
+  for (const ClusterRefinementStats& s : per_cluster) local += s;
   if (stats) *stats = local;
   return refined;
 }

@@ -63,6 +63,10 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
 FlowPrediction predict_rigid(const core::FramePair& pair, const data::GroundRemovalOptions& ground,
                              const registration::EgoMotionOptions& ego);
 
+/// The same from the non-ground rows of both frames found already (`keep1`, `keep2`: what data::non_ground gave).
+FlowPrediction predict_rigid(const core::FramePair& pair, data::Indices keep1, data::Indices keep2,
+                             const registration::EgoMotionOptions& ego);
+
 /// The network's flow under `options`, refined by `refine`: fine-tuned on the pair first for tto, then the
 /// clusters step of refine_prediction.
 FlowPrediction predict_refined(nn::FlowNet3D& model, const core::FramePair& pair, const InferenceOptions& options,

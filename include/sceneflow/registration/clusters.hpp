@@ -95,6 +95,8 @@ struct ClusterRefinementStats {
   std::int64_t points_refined = 0;     ///< points in refined clusters
   std::int64_t split = 0;              ///< clusters split into parts (split_depth)
   std::int64_t nonrigid = 0;           ///< clusters that kept their points' own pulls (nonrigid_extent)
+
+  ClusterRefinementStats& operator+=(const ClusterRefinementStats& o);
 };
 
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
