@@ -45,6 +45,8 @@ install(FILES "${PROJECT_BINARY_DIR}/sceneflowConfig.cmake" "${PROJECT_BINARY_DI
 install(TARGETS sceneflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES models/flownet3d-flying-small.pt models/flownet3d-kitti-residual-gate.pt
               models/flownet3d-kitti-residual-label-free.pt models/flownet3d-kitti-raw-label-free.pt DESTINATION ${CMAKE_INSTALL_DATADIR}/sceneflow/models)
+# The shipped configs, found by `reproduce --profile NAME` from any working directory (<prefix>/share/sceneflow).
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sceneflow/configs FILES_MATCHING PATTERN "*.json")
 # The viewer as `sceneflow view` looks for it next to an installed executable (<prefix>/share/sceneflow/viewer).
 set(sceneflow_viewer_dir ${CMAKE_INSTALL_DATADIR}/sceneflow/viewer)
 install(FILES viewer/viewer.html viewer/viewer.js DESTINATION ${sceneflow_viewer_dir})

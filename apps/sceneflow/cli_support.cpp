@@ -15,6 +15,28 @@
 
 namespace sceneflow::cli {
 
+std::filesystem::path executable_folder() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : self.parent_path();
+}
+
+std::string find_shipped_file(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (relative.empty() || fs::path(relative).is_absolute() || fs::exists(relative, ec)) return relative;
+  std::vector<fs::path> folders;
+  if (const fs::path exe = executable_folder(); !exe.empty()) folders.push_back(exe.parent_path() / "share" / "sceneflow");
+#ifdef SCENEFLOW_SOURCE_DIR
+  folders.emplace_back(SCENEFLOW_SOURCE_DIR);
+#endif
+  for (const fs::path& folder : folders) {
+    const fs::path candidate = folder / relative;
+    if (fs::exists(candidate, ec)) return candidate.string();
+  }
+  return relative;
+}
+
 void configure_threads(const GlobalOptions& options) { nn::configure_threads(options.threads); }
 
 std::string checked_device(const GlobalOptions& options) {

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,6 +32,15 @@ void configure_threads(const GlobalOptions& options);
 /// Adds to every floating-point option of `app` and its subcommands (all levels) a check that rejects NaN and
 /// infinities, which the range checks let through; call it once every option is added.
 void reject_non_finite_numbers(CLI::App& app);
+
+/// The folder of the running executable (from /proc/self/exe); empty where that cannot be read.
+std::filesystem::path executable_folder();
+
+/// Where the files that ship with sceneflow (configs/, models/) are looked for, in order: the working directory,
+/// <prefix>/share/sceneflow next to the executable (an installed sceneflow), the source tree it was built from.
+/// A path that is absolute or exists as given is returned as it is; otherwise the first folder that holds
+/// `relative` gives it; where none does, `relative` is returned unchanged (so that the error names it).
+std::string find_shipped_file(const std::string& relative);
 
 /// Checks --device and returns it in canonical form; throws CLI::ValidationError.
 std::string checked_device(const GlobalOptions& options);

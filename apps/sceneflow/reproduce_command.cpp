@@ -33,13 +33,13 @@ struct ReproduceArgs {
   std::string commit;
 };
 
-// A profile name looks up configs/reproduce/<name>.json next to the working
-// directory or the executable's source tree; a path is taken as it is.
+// A profile name looks up configs/reproduce/<name>.json among the shipped files (find_shipped_file: the working
+// directory, an installed share/sceneflow, the source tree); a path is taken as it is.
 std::string profile_path(const std::string& profile) {
   if (profile.find('/') != std::string::npos || (profile.size() > 5 && profile.substr(profile.size() - 5) == ".json")) {
     return profile;
   }
-  return "configs/reproduce/" + profile + ".json";
+  return find_shipped_file("configs/reproduce/" + profile + ".json");
 }
 
 // Replaces the text between the README's markers with the quick report's Table 1 and first render.
@@ -96,9 +96,15 @@ void add_reproduce_command(CLI::App& app, const GlobalOptions& global) {
     const std::string path = profile_path(a->profile);
     nlohmann::json profile = core::load_json_file(path);
     core::apply_overrides(profile, a->overrides);
+    // The profile's pre-training config and the default pre-trained model ship with sceneflow: found from any
+    // working directory.
+    if (profile.contains("pretrain") && profile["pretrain"].is_object() && profile["pretrain"].contains("config") &&
+        profile["pretrain"]["config"].is_string()) {
+      profile["pretrain"]["config"] = find_shipped_file(profile["pretrain"]["config"].get<std::string>());
+    }
     report::ReproduceOptions o;
     o.out_dir = a->out.empty() ? "out/" + profile.value("name", std::string("custom")) : a->out;
-    o.pretrained = a->pretrained;
+    o.pretrained = find_shipped_file(a->pretrained);
     o.from_scratch = a->from_scratch;
     o.device = checked_device(global);
     o.commit = a->commit;

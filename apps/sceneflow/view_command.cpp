@@ -36,12 +36,6 @@ struct ViewArgs {
   bool drop_non_finite = false;
 };
 
-fs::path executable_folder() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path() : self.parent_path();
-}
-
 data::Indices even_subsample(std::int64_t n, std::int64_t max_points) {
   const std::int64_t keep = max_points > 0 ? std::min(n, max_points) : n;
   data::Indices out(static_cast<std::size_t>(keep));

@@ -229,6 +229,45 @@ TEST(Cli, ReproduceContinuesAStageKilledAfterItsLastCheckpoint) {
   }
 }
 
+// `reproduce --profile quick` from a folder outside the repository: the profile, its pre-training config and the
+// shipped pre-trained model are found among the shipped files (here the source tree the binary was built from), not
+// by paths relative to the working directory. The sizes are cut to seconds; the files are the shipped ones.
+TEST(Cli, ReproduceQuickRunsFromOutsideTheRepository) {
+  const std::string dir = temp_dir("reproduce_elsewhere");
+  ASSERT_FALSE(std::filesystem::exists(dir + "/configs"));
+  const std::string sizes =
+      " --set data.kitti-like.train=3 --set data.kitti-like.test=2 --set data.nuscenes-like.train=2"
+      " --set data.nuscenes-like.val=1 --set data.nuscenes-like.sweeps=2 --set data.flying.train=4"
+      " --set data.flying.val=2 --set num_points=512 --set batch_size=2 --set steps.nuscenes=2 --set steps.kitti=2"
+      " --set seeds=[1] --set render_scenes=0";
+  const std::string command = "cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) +
+                              " --quiet reproduce --profile quick --out here" + sizes + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
+  ASSERT_TRUE(std::filesystem::exists(dir + "/here/report.md")) << output;
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir + "/here/report.json"));
+  const std::string pretrained = report.at("provenance").at("pretrained").get<std::string>();
+  EXPECT_TRUE(std::filesystem::path(pretrained).is_absolute()) << pretrained;
+  EXPECT_EQ(std::filesystem::path(pretrained).filename(), "flownet3d-flying-small.pt");
+  EXPECT_TRUE(std::filesystem::exists(pretrained)) << pretrained;
+  // A profile that is not shipped and not a file is still an error naming it.
+  const std::string missing = "cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) +
+                              " reproduce --profile nosuchprofile --out x 2>&1";
+  pipe = popen(missing.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  output.clear();
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
+  const int missing_status = pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(missing_status) && WEXITSTATUS(missing_status) == 1) << output;
+  EXPECT_NE(output.find("configs/reproduce/nosuchprofile.json"), std::string::npos) << output;
+}
+
 TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {
   const std::string dir = temp_dir("infer");
   nn::FlowNet3D model(test::small_options());
