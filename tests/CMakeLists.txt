@@ -14,7 +14,7 @@ function(sceneflow_add_test_suite name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
 endfunction()
 
-foreach(area core io data registration sim ops nn losses metrics infer eval train viz report cli browser realdata package)
+foreach(area core io data registration sim ops nn losses metrics infer eval train viz report cli docs browser realdata package)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt")
     add_subdirectory(${area})
   endif()
