@@ -1,6 +1,6 @@
 # `cmake --install`: headers, the module libraries with exported targets (sceneflow::<module> and the umbrella
-# sceneflow::sceneflow), sceneflowConfig.cmake + version file for find_package(sceneflow), the CLI, the shipped
-# model and the viewer's code (three.js from node_modules when scripts/setup.sh has installed it).
+# sceneflow::sceneflow), sceneflowConfig.cmake + version file for find_package(sceneflow), the CLI, the four shipped
+# models, the shipped configs and the viewer's code (three.js from node_modules when scripts/setup.sh has installed it).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 

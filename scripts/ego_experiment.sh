@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Ego-compensated residual learning, measured (docs/training.md, "Learning to beat the ego motion"): trains the
+# Ego-compensated residual learning, measured (docs/experiments/ego-residual.md): trains the
 # configs named in RUNS (configs/train/*.json, default the supervised and the self-supervised kitti-like residual
 # recipes) on pairs the simulator makes on demand, then scores each model on the kitti-like test split of
 # `simulate --seed 11` (50 scenes, every non-ground point) and on a nuscenes-like test split (25 held-out

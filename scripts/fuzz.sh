@@ -12,7 +12,7 @@
 # files, plain-sweeps poses.txt/times.txt, read_poses), nuscenes_log (one JSON table or .pcd.bin sweep of a
 # tiny dataroot), av2_log (one Feather file of a copy of tests/io/data/av2-log); torch_archive (the check every
 # model file and checkpoint passes before LibTorch reads it, nn/torch_archive.hpp); config (the JSON
-# configuration readers: a first line read as a --set override, the rest as a train --config and a simulate --config). SCENEFLOW_FUZZ_VERBOSE=1
+# configuration readers: a first line read as a --set override, the rest as a train config and a simulate --config). SCENEFLOW_FUZZ_VERBOSE=1
 # makes the log targets print what an input reads to (build-fuzz/fuzz/fuzz_kitti_log <file>).
 #
 # Findings (crash-*, leak-*, timeout-*, oom-* inputs) land in

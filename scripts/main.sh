@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job: sets everything up, builds the CLI and reproduces the paper's Table 1 on the built-in simulated
-# data (the quick profile, about 10 minutes on 2 cores after the build), writing a report with tables, figures and
-# renders to out/quick/report.md. Re-running continues an interrupted run.
+# data (the quick profile: a few minutes on 2 cores after the build, 2-4 min measured; about 10 minutes from a
+# fresh clone with setup and build), writing a report with tables, figures and renders to out/quick/report.md.
+# Re-running continues an interrupted run.
 #   SCENEFLOW_PROFILE  quick (default), standard or full
 #   SCENEFLOW_OUT      output folder (default: out/<profile>)
 set -euo pipefail

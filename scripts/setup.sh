@@ -18,6 +18,7 @@ packages=(
   libflatbuffers-dev liblz4-dev libzstd-dev   # Arrow IPC (Feather) reader
   libcairo2-dev libpng-dev fonts-dejavu-core
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest   # the Python module and its tests
   chromium                   # the viewer's browser test (headless)
 )
 if [[ "${SCENEFLOW_WITH_FUZZERS:-0}" == 1 ]]; then

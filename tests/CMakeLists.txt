@@ -19,3 +19,6 @@ foreach(area core io data registration sim ops nn losses metrics infer eval trai
     add_subdirectory(${area})
   endif()
 endforeach()
+if(SCENEFLOW_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -856,9 +856,10 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
   add_refinement_options(cmd, a->refine_settings);
   cmd->add_option(
          "--protocol", a->protocol,
-         "chunks (the paper's consecutive N-point windows, tail dropped), interpolate (full resolution: "
-         "subsample, predict, interpolate), chunks-all (windows covering every point) or patches (local N-point "
-         "patches, for models trained with sampling: patch)")
+         "chunks (the paper's KITTI protocol and this command's default: the authors' consecutive N-point "
+         "windows, tail dropped), interpolate (infer's default; full resolution: subsample, predict, "
+         "interpolate), chunks-all (windows covering every point) or patches (local N-point patches, for models "
+         "trained with sampling: patch)")
       ->check(CLI::IsMember({"chunks", "interpolate", "chunks-all", "patches"}))
       ->capture_default_str();
   cmd->add_option("--num-points", a->num_points, "Points per frame the network sees (match the training N)")

@@ -21,6 +21,7 @@
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/infer/predict.hpp"
+#include "sceneflow/infer/pipeline.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/infer/stream.hpp"
 #include "sceneflow/io/arrays.hpp"
@@ -204,21 +205,11 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
 using FlowDeskew = std::optional<double>;
 
 // The network's flow (or the rigid ego flow without a model), refined per pair when --refine asks for it; with
-// --deskew-flow, between the frames deskewed by the pipeline's own ego motion, for the points as recorded.
+// --deskew-flow, between the frames deskewed by the pipeline's own ego motion, for the points as recorded: the
+// library's pipeline, which the Python module runs too.
 infer::FlowPrediction predict(nn::FlowNet3D* model, const core::FramePair& pair, const infer::InferenceOptions& options,
                               const infer::RefineOptions& refine, const FlowDeskew& deskew) {
-  const auto run = [&](const core::FramePair& input) {
-    if (model != nullptr) return infer::predict_refined(*model, input, options, refine);
-    infer::FlowPrediction p = infer::predict_rigid(input, options.ground, options.ego);
-    infer::refine_prediction(input, p, options.ground, refine);
-    return p;
-  };
-  if (!deskew) return run(pair);
-  const infer::DeskewedPair d =
-      infer::deskew_pair(pair, *infer::deskew_motion(pair, options.ground, options.ego), infer::sweeps_per_pair(pair, *deskew));
-  infer::FlowPrediction p = run(d.pair);
-  infer::undo_deskew(pair, d, p);
-  return p;
+  return infer::Pipeline(infer::PipelineOptions{options, refine, deskew}, model).run(pair);
 }
 
 // One pair of a many-pair run: how to read it and where its outputs go ("" = not written).
@@ -446,6 +437,13 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
       throw CLI::ValidationError("--refine", to_string(refine.method) + " fine-tunes the network: it needs --model");
     }
   }
+  if (infer::uses_clusters(refine.method) && options.ground.method == data::GroundRemoval::kNone && !global.quiet) {
+    // Not an error (a cloud may hold no ground), but the default --ground none is the usual mistake here.
+    fmt::print(stderr,
+               "sceneflow: warning: --refine {} without --ground: the ground links every object into one cluster; "
+               "give --ground ransac (map for an Argoverse 2 log, labels where the pairs carry them)\n",
+               to_string(refine.method));
+  }
   const FlowDeskew deskew = a.deskew_flow ? FlowDeskew(a.sweep_rate) : std::nullopt;
   nn::configure_allocator();
   std::optional<nn::FlowNet3D> loaded;
@@ -542,7 +540,8 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   auto a = std::make_shared<InferArgs>();
   cmd->add_option("--model,-m", a->model,
                   "Model file (from `sceneflow train`, or models/*.pt); without one, every point moves with the "
-                  "ego motion of --ego-motion icp|poses (then --refine clusters gives moving objects their own)")
+                  "ego motion of --ego-motion icp|poses|odometry (then --refine clusters gives moving objects "
+                  "their own)")
       ->check(CLI::ExistingFile);
   cmd->add_option("inputs", a->inputs,
                   "A pair file (.npz, KITTI or FlyingThings layout), two sweeps (t and t+1, any format), "
@@ -556,9 +555,10 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--gt", a->gt, "Ground-truth flow [N1,3] (.npy) for two-sweep input; pair files carry their own")
       ->check(CLI::ExistingFile);
   cmd->add_option("--protocol", a->protocol,
-                  "interpolate (subsample, predict, interpolate to all points), chunks (the authors' "
-                  "consecutive windows, tail dropped), chunks-all (windows covering every point) or patches (local "
-                  "N-point patches around farthest-point seeds, for models trained with sampling: patch)")
+                  "interpolate (this command's default: subsample, predict, interpolate to all points), chunks "
+                  "(the paper's KITTI protocol and eval's default: the authors' consecutive N-point windows, tail "
+                  "dropped), chunks-all (windows covering every point) or patches (local N-point patches around "
+                  "farthest-point seeds, for models trained with sampling: patch)")
       ->check(CLI::IsMember({"interpolate", "chunks", "chunks-all", "patches"}))
       ->capture_default_str();
   cmd->add_option("--num-points", a->num_points, "Points per frame the network sees")

@@ -139,7 +139,9 @@ void print_statistics(const std::vector<std::string>& paths, std::int64_t every)
 void add_info_command(CLI::App& app, const GlobalOptions& /*global*/) {
   auto* cmd = app.add_subcommand("info", "Describe point-cloud files, pair files and sweep folders");
   auto paths = std::make_shared<std::vector<std::string>>();
-  cmd->add_option("paths", *paths, "Files (.npz .npy .bin .pcd.bin .ply .pcd) or folders of sweeps")->required();
+  cmd->add_option("paths", *paths,
+                  "Files (.npz .npy .bin .pcd.bin .ply .pcd, each also zstd-compressed as .zst) or folders of sweeps")
+      ->required();
   auto stats = std::make_shared<bool>(false);
   auto every = std::make_shared<std::int64_t>(1);
   cmd->add_flag("--stats", *stats,

@@ -79,7 +79,8 @@ void add_render_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--flow", a->flow, "Draw this flow ([N1,3] .npy, e.g. from `sceneflow infer -o`)")
       ->check(CLI::ExistingFile);
   add_ground_options(cmd, a->ground, a->height_threshold, "Leave out ground");
-  cmd->add_option("--num-points", a->num_points, "Points per frame the model sees")->check(CLI::PositiveNumber);
+  cmd->add_option("--num-points", a->num_points, "Points per frame the model sees (default 2048)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--protocol", a->protocol, "Inference protocol for --model: interpolate, chunks-all")
       ->check(CLI::IsMember({"interpolate", "chunks-all"}))
       ->capture_default_str();

@@ -81,8 +81,9 @@ void add_reproduce_command(CLI::App& app, const GlobalOptions& global) {
       "to continue)");
   auto a = std::make_shared<ReproduceArgs>();
   cmd->add_option("--profile,-p", a->profile,
-                  "quick (Table 1, 4-10 min on 2 cores), standard (all tables, ~40 min), full (the paper's sizes, for a GPU), or "
-                  "a profile .json")
+                  "quick (Table 1: a few minutes on 2 cores once built, 2-4 min measured), standard (all tables, "
+                  "Table 1 over three seeds: about 30 min on 2 cores), full (the paper's sizes and chunk protocol, "
+                  "for a GPU), or a profile .json")
       ->capture_default_str();
   cmd->add_option("--out,-o", a->out, "Output folder (default: out/<profile>)");
   cmd->add_option("--pretrained", a->pretrained, "The supervised pre-trained model every row starts from")

@@ -136,7 +136,9 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--seed", o->seed, "Dataset seed; scene i of a split depends only on (seed, split, i)")
       ->capture_default_str();
   cmd->add_option("--train", o->train, "Scenes in train (sequences for nuscenes-like)")->check(count_check());
-  cmd->add_option("--test", o->test, "Scenes in test (kitti-like)")->check(count_check());
+  cmd->add_option("--test", o->test,
+                  "Scenes in test (kitti-like; nuscenes-like: held-out labeled sequences beside val, 30 by default)")
+      ->check(count_check());
   cmd->add_option("--val", o->val, "Scenes in val (nuscenes-like: sequences; flying: pairs)")
       ->check(count_check());
   cmd->add_option("--sequences", o->sequences, "nuscenes-like: train sequences (same as --train)")

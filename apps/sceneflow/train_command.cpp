@@ -209,7 +209,8 @@ void add_train_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--backend", a->backend, "Collective backend: gloo (CPU; default) or nccl (CUDA builds)")
       ->check(CLI::IsMember({"gloo", "nccl"}));
   cmd->add_option("--dist-timeout", a->timeout_s,
-                  "Seconds a process waits for the others (rendezvous, every collective) before the run stops")
+                  "Seconds a process waits for the others (rendezvous, every collective) before the run stops "
+                  "(default 600)")
       ->check(CLI::PositiveNumber);
   cmd->callback([a, &global] { run_train(*a, global); });
 }

@@ -1,6 +1,6 @@
 # sceneflow used as a library from an installed prefix:
 #   cmake -S examples/estimate_flow -B build-example -DCMAKE_PREFIX_PATH=<prefix> && cmake --build build-example
-cmake_minimum_required(VERSION 3.18)
+cmake_minimum_required(VERSION 3.20)
 project(estimate_flow LANGUAGES CXX)
 
 find_package(sceneflow 0.1 REQUIRED)

@@ -20,7 +20,10 @@ int main(int argc, char** argv) {
     core::FramePair pair;
     pair.pos1 = io::read_cloud(argv[2]).xyz;  // .bin, .pcd.bin, .ply, .pcd, .npy
     pair.pos2 = io::read_cloud(argv[3]).xyz;
-    infer::InferenceOptions options;  // the paper's setting: 2048 points seen, flow interpolated to all
+    // The defaults are `sceneflow infer`'s: Protocol::kInterpolate, 2048 farthest-point samples of each frame and
+    // the flow interpolated to every point. The paper's KITTI protocol (`eval`'s default) is Protocol::kChunks:
+    // consecutive 2048-point windows of both clouds, the tail dropped.
+    infer::InferenceOptions options;
     const infer::FlowPrediction prediction = infer::predict_flow(model, pair, options);
     io::write_npy(argv[4], io::array_from_points(prediction.flow));  // [N1,3] float32
     std::printf("%lld points: flow written to %s\n", static_cast<long long>(pair.pos1.rows()), argv[4]);

@@ -5,6 +5,7 @@ add_library(sceneflow_infer
   nsfp.cpp
   deskew.cpp
   stream.cpp
+  pipeline.cpp
 )
 add_library(sceneflow::infer ALIAS sceneflow_infer)
 sceneflow_target_defaults(sceneflow_infer)

@@ -52,7 +52,8 @@ struct SetUpConvOptions {
 /// The whole model. Defaults reproduce `model_concat_upsa` of github.com/xingyul/flownet3d.
 struct FlowNet3DOptions {
   /// Channels of the optional per-point input features (colour, intensity); 0 for none. The original feeds
-  /// RGB on FlyingThings3D and zeros on KITTI; every shipped config feeds zeros.
+  /// RGB on FlyingThings3D and zeros on KITTI; the flying pre-training config (configs/train/pretrain-flying-small.json)
+  /// feeds colours, every other shipped config zeros.
   TORCH_ARG(std::int64_t, in_features) = 3;
   TORCH_ARG(SetConvOptions, sa1) = SetConvOptions(1024, 0.5, 16, {32, 32, 64});
   TORCH_ARG(SetConvOptions, sa2) = SetConvOptions(256, 1.0, 16, {64, 64, 128});

@@ -19,7 +19,7 @@ std::vector<std::int32_t> euclidean_clusters(const core::Points& points, double 
 
 struct ClusterRefinementOptions {
   /// Linking distance of the clustering (m) and the smallest cluster that is refined. 1.25 m: chosen with
-  /// icp_ratio (below) on two tuning sets, never on a test split (docs/training.md, "Per-pair refinement").
+  /// icp_ratio (below) on two tuning sets, never on a test split (docs/experiments/refinement.md).
   double cluster_radius = 1.25;
   std::int64_t min_cluster_points = 10;
   /// ICP of each cluster into frame 2, started from the rigid fit of its flow.
@@ -32,8 +32,8 @@ struct ClusterRefinementOptions {
   double score_cap = 0.5;
   /// ICP's motion replaces the fit only where its score is at most this fraction of the fit's. 0.6 with a
   /// 1.25 m cluster radius gave the lowest mean three-way EPE over the first 20 scenes of a kitti-like train split
-  /// and a nuscenes-like tuning split (seed 12, 20 pairs), from ratios 0.3–1 and radii 0.3–1.5 m (docs/training.md,
-  /// "Per-pair refinement"; 0.3 with 0.5 m was the choice before the frame-2 hypotheses, on the kitti-like split
+  /// and a nuscenes-like tuning split (seed 12, 20 pairs), from ratios 0.3–1 and radii 0.3–1.5 m
+  /// (docs/experiments/refinement.md; 0.3 with 0.5 m was the choice before the frame-2 hypotheses, on the kitti-like split
   /// alone).
   double icp_ratio = 0.6;
   /// Motions beyond ICP's reach: the frame-2 clusters of similar size (half to twice the points) whose centroid

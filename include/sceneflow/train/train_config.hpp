@@ -8,7 +8,7 @@
 ///              (or {"kind": "simulate", "preset": "kitti-like", "seed": 1, "scenes": 100000, "split": "train",
 ///               "sim": {...}, "labels": true} for pairs simulated on demand), "ego_motion": "none",
 ///              "val_fraction": 0, "val_scenes": 64, "num_points": 2048, "sampling": "window",
-///              "window_start": "random", "window_pairing": "same", "ground": "labels", "height_threshold": -1.4,
+///              "window_start": "random", "window_pairing": "same", "ground": "height", "height_threshold": -1.4,
 ///              "features": "none", "icp_voxel": 0, "drop_non_finite": false, "cache_size": 100000, "workers": 2,
 ///              "augment": {"rotate_z_deg": 0, "mirror_prob": 0, "scale": [1, 1]}},
 ///             (a sequence source also takes "first_sweep": 0, "last_sweep": -1)
