@@ -332,6 +332,12 @@ void add_refinement_options(CLI::App* cmd, infer::RefineOptions& refine) {
                   "keeps the ego motion unsearched (0: no limit; needs --ego-motion)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--cluster-static-score", refine.clusters.static_score,
+                  "--refine clusters: a cluster the ego motion already explains, its mean distance to frame t+1 "
+                  "(capped at 0.5 m) at most this (m), keeps the ego motion unsearched (0: search every cluster; "
+                  "needs --ego-motion)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--cluster-split-depth", refine.clusters.split_depth,
                   "--refine clusters: a cluster whose motion leaves a tenth of it more than 0.3 m from frame 2 is "
                   "clustered again at half the linking distance, its parts refined on their own and kept where "

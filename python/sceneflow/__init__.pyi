@@ -204,6 +204,7 @@ def estimate_flow(
     cluster_min_motion: float = 0.0,
     cluster_max_extent: float = 0.0,
     cluster_split_depth: int = 0,
+    cluster_static_score: float = 0.0,
     cluster_nonrigid_extent: float = 0.0,
     cluster_nonrigid_distance: float = 0.3,
     cluster_nonrigid_smoothing: float = 0.25,

@@ -298,6 +298,7 @@ PipelineArgs pipeline_args(const py::kwargs& kw, bool has_model) {
     else if (key == "cluster_min_motion") set(r.clusters.min_estimated_motion);
     else if (key == "cluster_max_extent") set(r.clusters.max_extent);
     else if (key == "cluster_split_depth") set(r.clusters.split_depth);
+    else if (key == "cluster_static_score") set(r.clusters.static_score);
     else if (key == "cluster_nonrigid_extent") set(r.clusters.nonrigid_extent);
     else if (key == "cluster_nonrigid_distance") set(r.clusters.nonrigid_distance);
     else if (key == "cluster_nonrigid_smoothing") set(r.clusters.nonrigid_smoothing);

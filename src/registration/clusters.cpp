@@ -263,6 +263,7 @@ ClusterRefinementStats& ClusterRefinementStats::operator+=(const ClusterRefineme
   ego_kept += o.ego_kept;
   still_by_estimate += o.still_by_estimate;
   still_by_extent += o.still_by_extent;
+  still_by_score += o.still_by_score;
   unconstrained += o.unconstrained;
   hypothesis_chosen += o.hypothesis_chosen;
   points_refined += o.points_refined;
@@ -321,10 +322,18 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
       local.still_by_extent += by_extent ? 1 : 0;
       return;
     }
-    const RigidMotion fit = fit_rigid_motion(source, moved);
     // Registered and scored on a random subset of a large cluster: a wall's thousands of points pin its motion no
     // better than a thousand of them do.
     const core::Points sample = subsample(source, options.max_registered_points);
+    const double ego_score =
+        ego_motion ? capped_mean_distance(ego_motion->apply(sample), target, options.score_cap) : 0.0;
+    if (ego_motion && options.static_score > 0 && ego_score <= options.static_score) {
+      assign(rows, source, at_ego, local);
+      ++local.ego_kept;
+      ++local.still_by_score;
+      return;
+    }
+    const RigidMotion fit = fit_rigid_motion(source, moved);
     RigidMotion icp = icp_rigid_motion(sample, target, options.icp, fit);
     const double fit_score = capped_mean_distance(fit.apply(sample), target, options.score_cap);
     double icp_score = capped_mean_distance(icp.apply(sample), target, options.score_cap);
@@ -348,7 +357,6 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     const RigidMotion* chosen = &fit;
     bool use_icp = false;
     if (ego_motion) {
-      const double ego_score = capped_mean_distance(ego_motion->apply(sample), target, options.score_cap);
       use_icp = icp_score < fit_score;
       if (std::min(fit_score, icp_score) > options.icp_ratio * ego_score) {
         chosen = ego_motion;

@@ -347,6 +347,42 @@ ManyClusters many_clusters(int points = 400) {
   return m;
 }
 
+TEST(ClusterRefinement, LeavesClustersTheEgoMotionExplainsUnsearched) {
+  // The scene of the test above: a car 1.8 m along its length (the ego motion leaves it far from frame 2) and a
+  // pole the ego motion explains (its two samplings a few centimetres apart). With static_score the pole keeps
+  // the ego motion without a search, and the car is still found; at 0 every cluster is searched, as before.
+  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
+  const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
+  const RigidMotion car_motion = test::yaw_motion(0.02f, Eigen::Vector3f(1.8f, 0.1f, 0.f));
+  core::Points pos1(1800, 3), pos2(1800, 3);
+  const core::Points car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
+  pos1 << car1, box_surface(pole_lo, pole_hi, 300, 5);
+  pos2 << car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2)), box_surface(pole_lo, pole_hi, 300, 6);
+  const core::Points zero = core::Points::Zero(1800, 3);
+  const RigidMotion ego;
+  const core::Points truth_car = car_motion.apply(car1) - car1;
+
+  ClusterRefinementOptions options;
+  ClusterRefinementStats stats;
+  const core::Points searched = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.still_by_score, 0);
+  options.static_score = 0.08;
+  const core::Points quick = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.still_by_score, 1);  // the pole
+  EXPECT_EQ(stats.clusters, 2);
+  EXPECT_LT((quick.topRows(1500) - truth_car).rowwise().norm().mean(), 0.03);
+  EXPECT_LT(quick.bottomRows(300).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_TRUE(quick.isApprox(searched)) << "the search kept the pole's ego motion too";
+  // A score above the car's own ego-motion score leaves the car at the ego motion: the rule is the score alone.
+  options.static_score = 0.5;
+  const core::Points lazy = refine_flow_by_clusters(pos1, zero, pos2, options, &stats, &ego);
+  EXPECT_EQ(stats.still_by_score, 2);
+  EXPECT_LT(lazy.cwiseAbs().maxCoeff(), 1e-6f);
+  // Without an ego motion there is nothing to call explained: every cluster is searched.
+  refine_flow_by_clusters(pos1, zero, pos2, options, &stats, nullptr);
+  EXPECT_EQ(stats.still_by_score, 0);
+}
+
 TEST(ClusterRefinement, GivesTheSameFlowOnAnyNumberOfThreads) {
   const ManyClusters m = many_clusters();
   const RigidMotion ego;

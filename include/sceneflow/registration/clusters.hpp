@@ -54,6 +54,11 @@ struct ClusterRefinementOptions {
   /// lorry long; walls, fences and rows of parked cars linked into one cluster are longer, and ICP can slide them
   /// along the sampling pattern by as much as the sensor moved.
   double max_extent = 0.0;
+  /// With an ego motion: a cluster the ego motion already explains, its capped mean distance to frame 2 (the
+  /// score below, on the registered points) at most this (m), keeps the ego motion, and no motion is searched for
+  /// it (0: every cluster is searched). Static structure is most of a sweep and most of the search's time; a
+  /// moving object leaves the ego motion far from frame 2.
+  double static_score = 0.0;
   /// With an ego motion: a motion other than the ego motion is kept only where the cluster's surfaces pin it
   /// down, i.e. the mean of (n·d)² over the cluster's surface normals n (PCA of `icp.normal_neighbours` points),
   /// d the direction of the cluster's mean departure from the ego motion, is at least this (0: no test). A flat
@@ -90,6 +95,7 @@ struct ClusterRefinementStats {
   std::int64_t ego_kept = 0;           ///< of which kept the ego motion (only with one)
   std::int64_t still_by_estimate = 0;  ///< of those, by min_estimated_motion, without a search
   std::int64_t still_by_extent = 0;    ///< of those, wider than max_extent, without a search
+  std::int64_t still_by_score = 0;     ///< of those, explained by the ego motion within static_score, unsearched
   std::int64_t unconstrained = 0;      ///< of those, whose searched motion min_constraint rejected
   std::int64_t hypothesis_chosen = 0;  ///< of the ICP ones, started from a frame-2 cluster's centroid
   std::int64_t points_refined = 0;     ///< points in refined clusters
