@@ -19,7 +19,6 @@
 #include "render_support.hpp"
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/atomic_file.hpp"
-#include "sceneflow/infer/deskew.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/pipeline.hpp"
 #include "sceneflow/infer/refine.hpp"
@@ -201,17 +200,6 @@ infer::InferenceOptions inference_options(const InferArgs& a, const GlobalOption
   return o;
 }
 
-// --deskew-flow: the sweeps' rate when the flow is estimated between deskewed frames; empty: as recorded.
-using FlowDeskew = std::optional<double>;
-
-// The network's flow (or the rigid ego flow without a model), refined per pair when --refine asks for it; with
-// --deskew-flow, between the frames deskewed by the pipeline's own ego motion, for the points as recorded: the
-// library's pipeline, which the Python module runs too.
-infer::FlowPrediction predict(nn::FlowNet3D* model, const core::FramePair& pair, const infer::InferenceOptions& options,
-                              const infer::RefineOptions& refine, const FlowDeskew& deskew) {
-  return infer::Pipeline(infer::PipelineOptions{options, refine, deskew}, model).run(pair);
-}
-
 // One pair of a many-pair run: how to read it and where its outputs go ("" = not written).
 struct PairJob {
   std::function<core::FramePair()> read;
@@ -245,9 +233,9 @@ void print_run_summary(std::vector<double> latencies, std::int64_t points, doubl
 
 // Folder of pair files or driving log: every pair, its outputs, then one line of time per pair and peak memory,
 // and the metrics over the pairs with ground truth.
-void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const GlobalOptions& global,
-                 const infer::InferenceOptions& options, const infer::RefineOptions& refine, const FlowDeskew& deskew,
+void infer_pairs(const std::vector<PairJob>& jobs, const infer::Pipeline& pipeline, const GlobalOptions& global,
                  const std::string& view) {
+  const infer::InferenceOptions& options = pipeline.options().inference;
   std::optional<viz::ViewerAssets> assets;
   if (!view.empty()) assets = viewer_assets();
   std::vector<viz::ViewerFrame> frames;
@@ -260,7 +248,7 @@ void infer_pairs(const std::vector<PairJob>& jobs, nn::FlowNet3D* model, const G
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const auto pair_start = std::chrono::steady_clock::now();
     const core::FramePair pair = jobs[i].read();
-    const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
+    const infer::FlowPrediction p = pipeline.run(pair);
     if (!jobs[i].flow_path.empty()) write_prediction(jobs[i].flow_path, pair, p);
     report_ego_motion(jobs[i].name, p, jobs[i].flow_path);
     if (!jobs[i].picture_path.empty()) render_prediction(jobs[i].picture_path, pair, p, options);
@@ -444,12 +432,16 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
                "give --ground ransac (map for an Argoverse 2 log, labels where the pairs carry them)\n",
                to_string(refine.method));
   }
-  const FlowDeskew deskew = a.deskew_flow ? FlowDeskew(a.sweep_rate) : std::nullopt;
+  // --deskew-flow: the sweeps' rate when the flow is estimated between deskewed frames; empty: as recorded.
+  const std::optional<double> deskew = a.deskew_flow ? std::optional<double>(a.sweep_rate) : std::nullopt;
   nn::configure_allocator();
   std::optional<nn::FlowNet3D> loaded;
   if (!a.model.empty()) loaded.emplace(nn::load_model(a.model));
   nn::FlowNet3D* model = loaded ? &*loaded : nullptr;
   check_gate_threshold(a.gate_threshold, model, a.model);
+  // The library's pipeline of a pair (the Python module runs the same): the network or the rigid ego flow, the
+  // refinements, and with --deskew-flow all of it between deskewed frames.
+  const infer::Pipeline pipeline(infer::PipelineOptions{options, refine, deskew}, model);
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
 
@@ -465,12 +457,12 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
         infer_stream(*logs, a, global, options, refine);
         return;
       }
-      infer_pairs(log_jobs(*logs, a, global), model, global, options, refine, deskew, a.view);
+      infer_pairs(log_jobs(*logs, a, global), pipeline, global, a.view);
     } else {
       if (a.ego_motion == "odometry") {
         throw CLI::ValidationError("--ego-motion", "odometry runs over a driving log's sweeps, not over pair files");
       }
-      infer_pairs(pair_file_jobs(a.inputs[0], a, read), model, global, options, refine, deskew, a.view);
+      infer_pairs(pair_file_jobs(a.inputs[0], a, read), pipeline, global, a.view);
     }
     return;
   }
@@ -502,7 +494,7 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   std::optional<viz::ViewerAssets> assets;
   if (!a.view.empty()) assets = viewer_assets();  // a missing three.js fails before the network runs
   const auto start = std::chrono::steady_clock::now();
-  const infer::FlowPrediction p = predict(model, pair, options, refine, deskew);
+  const infer::FlowPrediction p = pipeline.run(pair);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::int64_t predicted = 0;
   for (auto v : p.predicted) predicted += v;

@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -163,6 +164,12 @@ py::dict fit_to_dict(const registration::RegistrationFit& fit) {
   return d;
 }
 
+io::ReadOptions read_options(bool drop_non_finite) {
+  io::ReadOptions o;
+  o.drop_non_finite = drop_non_finite;
+  return o;
+}
+
 py::object json_to_python(const nlohmann::json& j) {
   return py::module_::import("json").attr("loads")(j.dump());
 }
@@ -235,7 +242,7 @@ struct PipelineArgs {
   std::optional<Eigen::Matrix4d> ego_motion_matrix;
 };
 
-PipelineArgs pipeline_args(const py::kwargs& kw, bool has_model) {
+PipelineArgs pipeline_args(const py::kwargs& kw) {
   PipelineArgs out;
   infer::InferenceOptions& o = out.options.inference;
   infer::RefineOptions& r = out.options.refine;
@@ -336,7 +343,6 @@ PipelineArgs pipeline_args(const py::kwargs& kw, bool has_model) {
   r.method = infer::parse_refinement(refine, "refine");
   r.clusters.icp.metric = registration::parse_icp_metric(cluster_icp_metric, "cluster_icp_metric");
   if (deskew_flow) out.options.deskew_sweep_rate_hz = sweep_rate;
-  (void)has_model;
   return out;
 }
 
@@ -349,7 +355,7 @@ struct Prepared {
 Prepared prepare(const py::object& pc1, const py::object& pc2, const py::object& model, const py::object& dt,
                  const py::kwargs& kw) {
   Model* m = model.is_none() ? nullptr : model.cast<Model*>();
-  PipelineArgs args = pipeline_args(kw, m != nullptr);
+  PipelineArgs args = pipeline_args(kw);
   Prepared out;
   if (py::isinstance<Pair>(pc1)) {
     if (!pc2.is_none()) throw py::type_error("estimate_flow: give a Pair, or two point arrays");
@@ -458,12 +464,10 @@ PYBIND11_MODULE(_sceneflow, m) {
       .def("__repr__", [](const Cloud& c) { return "<sceneflow.PointCloud of " + std::to_string(c.cloud.size()) + " points>"; });
 
   m.def("read_cloud", [](const std::string& path, bool drop_non_finite) {
-    io::ReadOptions o;
-    o.drop_non_finite = drop_non_finite;
     Cloud c;
     {
       py::gil_scoped_release release;
-      c.cloud = io::read_cloud(path, o);
+      c.cloud = io::read_cloud(path, read_options(drop_non_finite));
     }
     return c;
   }, py::arg("path"), py::arg("drop_non_finite") = false,
@@ -516,12 +520,10 @@ PYBIND11_MODULE(_sceneflow, m) {
       });
 
   m.def("read_pair", [](const std::string& path, bool drop_non_finite) {
-    io::ReadOptions o;
-    o.drop_non_finite = drop_non_finite;
     Pair p;
     {
       py::gil_scoped_release release;
-      p.pair = io::read_pair(path, o);
+      p.pair = io::read_pair(path, read_options(drop_non_finite));
     }
     return p;
   }, py::arg("path"), py::arg("drop_non_finite") = false,
@@ -569,8 +571,6 @@ PYBIND11_MODULE(_sceneflow, m) {
 
   m.def("open_log", [](const std::string& path, const std::optional<std::string>& format,
                        const std::optional<std::string>& scene, bool drop_non_finite) {
-    io::ReadOptions o;
-    o.drop_non_finite = drop_non_finite;
     io::LogFormat f;
     if (format) {
       f = io::parse_log_format(*format, "format");
@@ -581,7 +581,7 @@ PYBIND11_MODULE(_sceneflow, m) {
     }
     Log l;
     py::gil_scoped_release release;
-    l.log = std::make_shared<io::SweepLog>(path, f, o, scene.value_or(""));
+    l.log = std::make_shared<io::SweepLog>(path, f, read_options(drop_non_finite), scene.value_or(""));
     return l;
   }, py::arg("path"), py::arg("format") = py::none(), py::arg("scene") = py::none(), py::arg("drop_non_finite") = false,
         "Open a driving log: an Argoverse 2 log, a nuScenes dataroot (scene= names one of several), a KITTI "
@@ -688,9 +688,9 @@ PYBIND11_MODULE(_sceneflow, m) {
         return e.prediction.ego_fit ? py::object(fit_to_dict(*e.prediction.ego_fit)) : py::none();
       })
       .def_property_readonly("ground", [](const FlowEstimate& e) {
-        std::vector<bool> g(e.prediction.ground.begin(), e.prediction.ground.end());
+        const std::vector<std::uint8_t>& g = e.prediction.ground;
         py::array_t<bool> a(static_cast<py::ssize_t>(g.size()));
-        std::copy(g.begin(), g.end(), a.mutable_data());
+        std::transform(g.begin(), g.end(), a.mutable_data(), [](std::uint8_t v) { return v != 0; });
         return a;
       }, "per point of frame t: True where the ground removal took it");
 

@@ -21,6 +21,7 @@
 #include <string>
 #include <thread>
 
+#include "command_run.hpp"
 #include "nn/small_model.hpp"
 #include "sceneflow/io/arrays.hpp"
 #include "sceneflow/io/atomic_file.hpp"
@@ -34,23 +35,9 @@
 namespace sceneflow {
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
+using CliRun = test::CommandRun;
 
-CliRun run(const std::string& args) {
-  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " " + args + " 2>&1";
-  CliRun result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+CliRun run(const std::string& args) { return test::run_command(std::string(SCENEFLOW_CLI_PATH) + " " + args); }
 
 std::string temp_dir(const std::string& name) {
   const std::string dir = ::testing::TempDir() + "/sceneflow_cli_" + name;
@@ -240,32 +227,20 @@ TEST(Cli, ReproduceQuickRunsFromOutsideTheRepository) {
       " --set data.nuscenes-like.val=1 --set data.nuscenes-like.sweeps=2 --set data.flying.train=4"
       " --set data.flying.val=2 --set num_points=512 --set batch_size=2 --set steps.nuscenes=2 --set steps.kitti=2"
       " --set seeds=[1] --set render_scenes=0";
-  const std::string command = "cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) +
-                              " --quiet reproduce --profile quick --out here" + sizes + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
-  ASSERT_TRUE(std::filesystem::exists(dir + "/here/report.md")) << output;
+  const CliRun r = test::run_command("cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) +
+                                     " --quiet reproduce --profile quick --out here" + sizes);
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(dir + "/here/report.md")) << r.output;
   const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir + "/here/report.json"));
   const std::string pretrained = report.at("provenance").at("pretrained").get<std::string>();
   EXPECT_TRUE(std::filesystem::path(pretrained).is_absolute()) << pretrained;
   EXPECT_EQ(std::filesystem::path(pretrained).filename(), "flownet3d-flying-small.pt");
   EXPECT_TRUE(std::filesystem::exists(pretrained)) << pretrained;
   // A profile that is not shipped and not a file is still an error naming it.
-  const std::string missing = "cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) +
-                              " reproduce --profile nosuchprofile --out x 2>&1";
-  pipe = popen(missing.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  output.clear();
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int missing_status = pclose(pipe);
-  EXPECT_TRUE(WIFEXITED(missing_status) && WEXITSTATUS(missing_status) == 1) << output;
-  EXPECT_NE(output.find("configs/reproduce/nosuchprofile.json"), std::string::npos) << output;
+  const CliRun missing =
+      test::run_command("cd " + dir + " && " + std::string(SCENEFLOW_CLI_PATH) + " reproduce --profile nosuchprofile --out x");
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("configs/reproduce/nosuchprofile.json"), std::string::npos) << missing.output;
 }
 
 TEST(Cli, InferWritesFlowForEveryPointAndPrintsMetrics) {

@@ -8,17 +8,15 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <vector>
 
+#include "command_run.hpp"
 #include "registration/street_fixture.hpp"
 #include "sceneflow/io/arrays.hpp"
 #include "sceneflow/io/npy.hpp"
@@ -33,22 +31,8 @@ namespace fs = std::filesystem;
 constexpr float kSensorHeight = 1.73f;
 constexpr int kSweeps = 3;
 
-struct CliResult {
-  int code = -1;
-  std::string output;
-};
-
-CliResult run_cli(const std::string& args) {
-  const std::string command = std::string(SCENEFLOW_CLI_PATH) + " --quiet " + args + " 2>&1";
-  CliResult r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+test::CommandRun run_cli(const std::string& args) {
+  return test::run_command(std::string(SCENEFLOW_CLI_PATH) + " --quiet " + args);
 }
 
 fs::path fresh_dir(const std::string& name) {
@@ -253,7 +237,7 @@ TEST(ReadmeCommands, EveryRecommendedCommandRunsOnItsLayout) {
         args += " " + w[i];
       }
     }
-    const CliResult r = run_cli(args);
+    const test::CommandRun r = run_cli(args);
     ASSERT_EQ(r.code, 0) << r.output;
     std::vector<fs::path> flows;
     for (const auto& entry : fs::recursive_directory_iterator(out)) {
@@ -283,7 +267,7 @@ TEST(ReadmeCommands, TheTrainingTemplateTrainsOnUnlabeledSweeps) {
   const fs::path dir = fresh_dir("train");
   const Fixture sweeps = sweep_folder(dir);
   const fs::path src(SCENEFLOW_SOURCE_DIR);
-  const CliResult r = run_cli("train " + (src / "configs/train/selfsup-own-logs.json").string() +
+  const test::CommandRun r = run_cli("train " + (src / "configs/train/selfsup-own-logs.json").string() +
                         " --set data.train.0.path=" + sweeps.inputs[0] + " --set data.val.0.path=" + sweeps.inputs[0] +
                         " --set schedule.steps=2 --set schedule.val_every=2 --set schedule.checkpoint_every=2"
                         " --set schedule.keep_every=2 --set schedule.log_every=1 --set schedule.batch_size=2 --init " +

@@ -6,6 +6,7 @@ tree (models, test fixtures); SCENEFLOW_REALDATA (optional) the real sweeps."""
 import json
 import os
 import subprocess
+import sys
 import threading
 import time
 
@@ -323,8 +324,7 @@ def test_every_reader_round_trips(tmp_path):
 
 def test_the_example_script_runs(pair_file):
     script = os.path.join(SOURCE, "examples", "python", "estimate_flow.py")
-    run = subprocess.run(["python3" if not os.path.exists("/usr/bin/python3") else "/usr/bin/python3", script,
-                          pair_file], capture_output=True, text=True, env=dict(os.environ))
+    run = subprocess.run([sys.executable, script, pair_file], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert "EPE3D" in run.stdout
 

@@ -295,19 +295,29 @@ TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillOrTooWideToMoveWithTh
   EXPECT_EQ(stats.still_by_extent, 0);
 }
 
+// A car-sized box moving 1.8 m along its length in 0.1 s (rows 0-1499) and a pole that stands still (rows
+// 1500-1799), each frame sampling the surfaces afresh; the sensor does not move.
+struct CarAndPole {
+  core::Points pos1 = core::Points(1800, 3), pos2 = core::Points(1800, 3);
+  core::Points truth_car;  ///< [1500,3] the car's flow
+  CarAndPole() {
+    const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
+    const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
+    const RigidMotion car_motion = test::yaw_motion(0.02f, Eigen::Vector3f(1.8f, 0.1f, 0.f));
+    const core::Points car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
+    pos1 << car1, box_surface(pole_lo, pole_hi, 300, 5);
+    pos2 << car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2)), box_surface(pole_lo, pole_hi, 300, 6);
+    truth_car = car_motion.apply(car1) - car1;
+  }
+};
+
 TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoClusters) {
-  // A car-sized box moving 1.8 m along its length in 0.1 s: from zero flow ICP's 1 m correspondence limit sees
-  // only a sliver of it; the centroid of the frame-2 cluster gives ICP a start near the answer.
-  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
-  const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
-  const RigidMotion car_motion = test::yaw_motion(0.02f, Eigen::Vector3f(1.8f, 0.1f, 0.f));
-  core::Points pos1(1800, 3), pos2(1800, 3);
-  const core::Points car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
-  pos1 << car1, box_surface(pole_lo, pole_hi, 300, 5);
-  pos2 << car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2)), box_surface(pole_lo, pole_hi, 300, 6);
+  // From zero flow ICP's 1 m correspondence limit sees only a sliver of the car; the centroid of the frame-2
+  // cluster gives ICP a start near the answer.
+  const CarAndPole scene;
+  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car;
   const core::Points zero = core::Points::Zero(1800, 3);
   const RigidMotion ego;
-  const core::Points truth_car = car_motion.apply(car1) - car1;
 
   ClusterRefinementOptions options;
   ClusterRefinementStats stats;
@@ -348,19 +358,13 @@ ManyClusters many_clusters(int points = 400) {
 }
 
 TEST(ClusterRefinement, LeavesClustersTheEgoMotionExplainsUnsearched) {
-  // The scene of the test above: a car 1.8 m along its length (the ego motion leaves it far from frame 2) and a
-  // pole the ego motion explains (its two samplings a few centimetres apart). With static_score the pole keeps
-  // the ego motion without a search, and the car is still found; at 0 every cluster is searched, as before.
-  const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
-  const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
-  const RigidMotion car_motion = test::yaw_motion(0.02f, Eigen::Vector3f(1.8f, 0.1f, 0.f));
-  core::Points pos1(1800, 3), pos2(1800, 3);
-  const core::Points car1 = box_surface(car_lo, car_hi, 1500, 2, 2);
-  pos1 << car1, box_surface(pole_lo, pole_hi, 300, 5);
-  pos2 << car_motion.apply(box_surface(car_lo, car_hi, 1500, 4, 2)), box_surface(pole_lo, pole_hi, 300, 6);
+  // The car (the ego motion leaves it far from frame 2) and the pole the ego motion explains (its two samplings a
+  // few centimetres apart). With static_score the pole keeps the ego motion without a search, and the car is still
+  // found; at 0 every cluster is searched, as before.
+  const CarAndPole scene;
+  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car;
   const core::Points zero = core::Points::Zero(1800, 3);
   const RigidMotion ego;
-  const core::Points truth_car = car_motion.apply(car1) - car1;
 
   ClusterRefinementOptions options;
   ClusterRefinementStats stats;
