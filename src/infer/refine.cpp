@@ -105,7 +105,8 @@ void refine_rigid(const core::Points& pos1, const data::Indices& rows, const dat
 
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
-                                                       const RefineOptions& options) {
+                                                       const RefineOptions& options,
+                                                       const registration::ClusterFrames* frames) {
   if (!refines_flow(options.method)) return {};
   const auto n1 = static_cast<std::size_t>(pair.pos1.rows());
   if (prediction.flow.rows() != pair.pos1.rows() || prediction.predicted.size() != n1 ||
@@ -139,7 +140,7 @@ registration::ClusterRefinementStats refine_prediction(const core::FramePair& pa
   const core::Points refined = registration::refine_flow_by_clusters(
       core::select_rows(pair.pos1, rows1), core::select_rows(prediction.flow, rows1),
       core::select_rows(pair.pos2, rows2), options.clusters, &stats,
-      prediction.ego_motion ? &*prediction.ego_motion : nullptr, &informed);
+      prediction.ego_motion ? &*prediction.ego_motion : nullptr, &informed, frames);
   for (std::size_t k = 0; k < rows1.size(); ++k) prediction.flow.row(rows1[k]) = refined.row(static_cast<Eigen::Index>(k));
   return stats;
 }

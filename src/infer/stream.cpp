@@ -1,10 +1,24 @@
 #include "sceneflow/infer/stream.hpp"
 
+#include <algorithm>
+#include <exception>
+
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/io/poses.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::infer {
+
+namespace {
+
+// The rows refine_prediction refines in a frame whose ground is everything but `non_ground`: ascending, once each.
+data::Indices refined_rows(data::Indices rows) {
+  if (!std::is_sorted(rows.begin(), rows.end())) std::sort(rows.begin(), rows.end());
+  rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  return rows;
+}
+
+}  // namespace
 
 LabelFreeStream::LabelFreeStream(StreamOptions options) : options_(std::move(options)), odometry_(options_.odometry) {
   if (options_.ground.method == data::GroundRemoval::kLabels) {
@@ -15,17 +29,66 @@ LabelFreeStream::LabelFreeStream(StreamOptions options) : options_(std::move(opt
   }
 }
 
+LabelFreeStream::~LabelFreeStream() { finish_map_index(); }
+
+void LabelFreeStream::finish_map_index() {
+  if (map_indexer_.joinable()) map_indexer_.join();
+}
+
 std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   if (sweep.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
-  data::Indices non_ground = data::non_ground(sweep, options_.ground);
-  if (non_ground.empty()) throw core::Error("inference: no points left after ground removal");
-  // Registered only once the sweep is known to be usable, so that a bad sweep leaves the odometry as it was.
-  last_step_ = odometry_.register_sweep(sweep);
-  Sweep current{std::move(sweep), std::move(non_ground), last_step_.pose};
-  if (!previous_) {
+  finish_map_index();
+  const bool clusters = options_.concurrent && uses_clusters(options_.refine.method);
+  const bool pairs = previous_.has_value();
+
+  // The sweep's own stages (ground, its clusters, as frame 2 its kd-tree) and its registration onto the map do
+  // not depend on each other: side by side on two cores, each on one (nested parallel regions run on one thread).
+  Sweep current;
+  std::optional<registration::PointIndex> index2;
+  registration::Odometry::Located located;
+  std::exception_ptr failure;
+  const auto own_stages = [&] {
+    current.non_ground = data::non_ground(sweep, options_.ground);
+    if (current.non_ground.empty() || !clusters) return;
+    current.non_ground = refined_rows(std::move(current.non_ground));
+    core::Points points = core::select_rows(sweep, current.non_ground);
+    current.clusters = registration::cluster_frame(points, options_.refine.clusters);
+    if (pairs) index2.emplace(std::move(points));
+  };
+  const auto registration = [&] { located = odometry_.locate(sweep); };
+  const auto guarded = [&](const auto& stage) {
+    try {
+      stage();
+    } catch (...) {
+#pragma omp critical(sceneflow_stream_failure)
+      if (!failure) failure = std::current_exception();
+    }
+  };
+  if (options_.concurrent) {
+#pragma omp parallel sections
+    {
+#pragma omp section
+      guarded(own_stages);
+#pragma omp section
+      guarded(registration);
+    }
+  } else {
+    guarded(own_stages);
+    if (!failure && !current.non_ground.empty()) guarded(registration);
+  }
+  if (failure) std::rethrow_exception(failure);
+  if (current.non_ground.empty()) throw core::Error("inference: no points left after ground removal");
+  // Added only once the sweep is known to be usable, so that a bad sweep leaves the odometry as it was.
+  last_step_ = odometry_.accept(std::move(located));
+  current.points = std::move(sweep);
+  current.pose = last_step_.pose;
+  if (!pairs) {
     previous_ = std::move(current);
+    if (options_.concurrent) map_indexer_ = std::thread([this] { odometry_.index_map(); });
     return std::nullopt;
   }
+  // The map's kd-tree for the next sweep is built beside this pair's refinement, which does not touch the odometry.
+  if (options_.concurrent) map_indexer_ = std::thread([this] { odometry_.index_map(); });
   StreamPair out;
   out.pair.pos1 = std::move(previous_->points);  // replaced by the current sweep below
   out.pair.pos2 = current.points;
@@ -33,7 +96,18 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   registration::EgoMotionOptions poses;
   poses.source = registration::EgoMotion::kPoses;
   out.prediction = predict_rigid(out.pair, previous_->non_ground, current.non_ground, poses);
-  refine_prediction(out.pair, out.prediction, options_.ground, options_.refine);
+  registration::ClusterFrames frames;
+  if (clusters) {
+    frames.clusters1 = &previous_->clusters;
+    frames.clusters2 = &current.clusters;
+    frames.index2 = &*index2;
+  }
+  try {
+    refine_prediction(out.pair, out.prediction, options_.ground, options_.refine, clusters ? &frames : nullptr);
+  } catch (...) {
+    previous_ = std::move(current);
+    throw;
+  }
   previous_ = std::move(current);
   return out;
 }

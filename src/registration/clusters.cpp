@@ -155,9 +155,7 @@ struct ClusterSummary {
   std::int64_t points;
 };
 
-std::vector<ClusterSummary> summarise_clusters(const core::Points& points, const ClusterRefinementOptions& o) {
-  const std::vector<std::int32_t> labels =
-      euclidean_clusters(points, o.cluster_radius, std::max<std::int64_t>(3, o.min_cluster_points));
+std::vector<ClusterSummary> summarise_clusters(const core::Points& points, const std::vector<std::int32_t>& labels) {
   std::vector<ClusterSummary> out;
   for (std::size_t i = 0; i < labels.size(); ++i) {
     if (labels[i] < 0) continue;
@@ -272,12 +270,41 @@ ClusterRefinementStats& ClusterRefinementStats::operator+=(const ClusterRefineme
   return *this;
 }
 
+FrameClusters cluster_frame(const core::Points& points, const ClusterRefinementOptions& options) {
+  FrameClusters out;
+  out.radius = options.cluster_radius;
+  out.min_points = std::max<std::int64_t>(3, options.min_cluster_points);
+  out.labels = euclidean_clusters(points, out.radius, out.min_points);
+  return out;
+}
+
+namespace {
+
+void check_frame(const FrameClusters* given, const core::Points& points, const ClusterRefinementOptions& options,
+                 const char* frame) {
+  if (given == nullptr) return;
+  if (given->labels.size() != static_cast<std::size_t>(points.rows()) || given->radius != options.cluster_radius ||
+      given->min_points != std::max<std::int64_t>(3, options.min_cluster_points)) {
+    throw core::Error(std::string("cluster refinement: the given clusters of ") + frame +
+                      " are not of its points at this linkage");
+  }
+}
+
+}  // namespace
+
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options, ClusterRefinementStats* stats,
-                                     const RigidMotion* ego_motion, const std::vector<std::uint8_t>* informed) {
+                                     const RigidMotion* ego_motion, const std::vector<std::uint8_t>* informed,
+                                     const ClusterFrames* frames) {
   if (pos1.rows() != flow.rows()) throw core::Error("cluster refinement: points and flow differ in size");
   if (informed && informed->size() != static_cast<std::size_t>(pos1.rows())) {
     throw core::Error("cluster refinement: points and their informed mask differ in size");
+  }
+  const ClusterFrames given = frames ? *frames : ClusterFrames{};
+  check_frame(given.clusters1, pos1, options, "frame 1");
+  check_frame(given.clusters2, pos2, options, "frame 2");
+  if (given.index2 && given.index2->size() != pos2.rows()) {
+    throw core::Error("cluster refinement: the given frame-2 index is not of frame 2's points");
   }
   ClusterRefinementStats local;
   core::Points refined = flow;
@@ -285,17 +312,20 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
     if (stats) *stats = local;
     return refined;
   }
-  const std::vector<std::int32_t> labels =
-      euclidean_clusters(pos1, options.cluster_radius, std::max<std::int64_t>(3, options.min_cluster_points));
+  const FrameClusters own1 = given.clusters1 ? FrameClusters{} : cluster_frame(pos1, options);
+  const std::vector<std::int32_t>& labels = given.clusters1 ? given.clusters1->labels : own1.labels;
   const std::int32_t count = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
   std::vector<std::vector<std::int64_t>> members(static_cast<std::size_t>(count));
   for (std::size_t i = 0; i < labels.size(); ++i) {
     if (labels[i] >= 0) members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
   }
-  const PointIndex target(pos2);
-  const std::vector<ClusterSummary> clusters2 = options.max_hypotheses > 0 && options.search_radius > 0
-                                                    ? summarise_clusters(pos2, options)
-                                                    : std::vector<ClusterSummary>{};
+  std::optional<PointIndex> own_index;  // built in place: the tree refers to the index's own copy of the points
+  if (!given.index2) own_index.emplace(pos2);
+  const PointIndex& target = given.index2 ? *given.index2 : *own_index;
+  std::vector<ClusterSummary> clusters2;
+  if (options.max_hypotheses > 0 && options.search_radius > 0) {
+    clusters2 = summarise_clusters(pos2, given.clusters2 ? given.clusters2->labels : cluster_frame(pos2, options).labels);
+  }
   // Every point of a cluster gets the cluster's motion (`placed`: the cluster's points moved by it).
   const auto assign = [&](const std::vector<std::int64_t>& rows, const core::Points& source,
                           const core::Points& placed, ClusterRefinementStats& local) {

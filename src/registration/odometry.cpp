@@ -145,7 +145,13 @@ core::Points Odometry::map_points() const {
   return out;
 }
 
-OdometryStep Odometry::register_sweep(const core::Points& sweep) {
+OdometryStep Odometry::register_sweep(const core::Points& sweep) { return accept(locate(sweep)); }
+
+void Odometry::index_map() {
+  if (!map_index_) map_index_ = std::make_unique<PointIndex>(map_points());
+}
+
+Odometry::Located Odometry::locate(const core::Points& sweep) {
   const Eigen::Matrix4d last = poses_.empty() ? Eigen::Matrix4d::Identity() : poses_.back();
   const Eigen::Matrix4d velocity =
       poses_.size() >= 2 ? Eigen::Matrix4d(poses_[poses_.size() - 2].inverse() * last) : Eigen::Matrix4d::Identity();
@@ -162,7 +168,8 @@ OdometryStep Odometry::register_sweep(const core::Points& sweep) {
   const std::vector<Eigen::Vector3d> frame = downsample(cropped, 0.5 * options_.voxel_size);
   const std::vector<Eigen::Vector3d> source = downsample(frame, options_.source_voxel * options_.voxel_size);
 
-  OdometryStep step;
+  Located out;
+  OdometryStep& step = out.step;
   step.source_points = static_cast<std::int64_t>(source.size());
   double sse = 0;
   for (double d2 : deviations2_) sse += d2;
@@ -175,7 +182,8 @@ OdometryStep Odometry::register_sweep(const core::Points& sweep) {
     // up outside the limit.
     core::Points src(static_cast<Eigen::Index>(source.size()), 3);
     for (std::size_t i = 0; i < source.size(); ++i) src.row(static_cast<Eigen::Index>(i)) = source[i].transpose().cast<float>();
-    const PointIndex target(map_points());
+    index_map();
+    const PointIndex& target = *map_index_;
     IcpOptions icp;
     icp.metric = IcpMetric::kPointToPlane;
     icp.max_iterations = options_.max_iterations;
@@ -192,16 +200,21 @@ OdometryStep Odometry::register_sweep(const core::Points& sweep) {
     const Eigen::Matrix4d deviation = initial.inverse() * pose;
     const double theta = Eigen::AngleAxisd(Eigen::Matrix3d(deviation.topLeftCorner<3, 3>())).angle();
     const double error = deviation.topRightCorner<3, 1>().norm() + 2.0 * options_.max_range * std::sin(theta / 2.0);
-    if ((last.inverse() * pose).topRightCorner<3, 1>().norm() > options_.min_motion) deviations2_.push_back(error * error);
+    if ((last.inverse() * pose).topRightCorner<3, 1>().norm() > options_.min_motion) out.deviation2 = error * error;
   }
   step.pose = pose;
-  poses_.push_back(pose);
-  std::vector<Eigen::Vector3d> world;
-  world.reserve(frame.size());
-  for (const Eigen::Vector3d& p : frame) world.push_back(apply(pose, p));
-  map_->add(world);
-  map_->crop(pose.topRightCorner<3, 1>(), options_.max_range);
-  return step;
+  out.world.reserve(frame.size());
+  for (const Eigen::Vector3d& p : frame) out.world.push_back(apply(pose, p));
+  return out;
+}
+
+OdometryStep Odometry::accept(Located located) {
+  if (located.deviation2) deviations2_.push_back(*located.deviation2);
+  poses_.push_back(located.step.pose);
+  map_->add(located.world);
+  map_->crop(located.step.pose.topRightCorner<3, 1>(), options_.max_range);
+  map_index_.reset();
+  return located.step;
 }
 
 }  // namespace sceneflow::registration

@@ -8,13 +8,13 @@ namespace sceneflow::registration {
 
 namespace {
 
-// nanoflann's dataset interface over an [M,3] row-major cloud.
+// nanoflann's dataset interface over an [M,3] row-major cloud's buffer (which a moved core::Points keeps, where
+// the matrix object itself does not stay).
 struct CloudAdaptor {
-  const core::Points* points;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points->rows()); }
-  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return (*points)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(dim));
-  }
+  const float* data;
+  std::size_t rows;
+  std::size_t kdtree_get_point_count() const { return rows; }
+  float kdtree_get_pt(std::size_t i, std::size_t dim) const { return data[3 * i + dim]; }
   template <class Box>
   bool kdtree_get_bbox(Box&) const {
     return false;
@@ -27,18 +27,19 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<
 }  // namespace
 
 struct PointIndex::Tree {
-  explicit Tree(const core::Points* points)
-      : adaptor{points}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
+  explicit Tree(const core::Points& points)
+      : adaptor{points.data(), static_cast<std::size_t>(points.rows())},
+        index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
   CloudAdaptor adaptor;
   KdTree index;
 };
 
 PointIndex::PointIndex(core::Points points) : points_(std::move(points)) {
-  if (points_.rows() > 0) tree_ = std::make_unique<Tree>(&points_);
+  if (points_.rows() > 0) tree_ = std::make_unique<Tree>(points_);
 }
 
 PointIndex::~PointIndex() = default;
-// The tree points at points_, whose heap buffer moves with it, so a moved index stays valid.
+// The tree reads points_'s heap buffer, which moves with it, so a moved index stays valid (PointIndex tests).
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
 PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
 

@@ -23,9 +23,14 @@ sim::SimulatedSequence four_sweeps() {
   return sim::make_sequence(spec, "test", 0);
 }
 
-TEST(LabelFreeStream, GivesTheFlowsOfThePipelinePairByPair) {
+class LabelFreeStreamModes : public ::testing::TestWithParam<bool> {};
+
+// Concurrent (the default: stages side by side, each sweep's clusters kept for its second pair) and one stage after
+// another: both give the flows of the whole to the last bit.
+TEST_P(LabelFreeStreamModes, GivesTheFlowsOfThePipelinePairByPair) {
   const sim::SimulatedSequence seq = four_sweeps();
-  const StreamOptions o = label_free();
+  StreamOptions o = label_free();
+  o.concurrent = GetParam();
   // The whole, as `infer LOG_DIR --ego-motion odometry` makes it: the odometry over every sweep first, then each
   // pair on its own, its ground found again for each pair, the odometry's motion as its poses.
   registration::Odometry odometry(o.odometry);
@@ -58,6 +63,25 @@ TEST(LabelFreeStream, GivesTheFlowsOfThePipelinePairByPair) {
     EXPECT_LT(error / static_cast<double>(scored), 0.1) << "pair " << k;
   }
   EXPECT_EQ(stream.poses().size(), seq.sweeps.size());
+}
+
+INSTANTIATE_TEST_SUITE_P(ConcurrentAndInTurn, LabelFreeStreamModes, ::testing::Bool());
+
+// Registered beside its ground, a sweep the ground removal leaves empty must still not reach the odometry.
+TEST(LabelFreeStream, ASweepWithoutNonGroundPointsLeavesTheOdometryAsItWas) {
+  const sim::SimulatedSequence seq = four_sweeps();
+  LabelFreeStream stream(label_free());
+  stream.push(seq.sweeps[0].xyz);
+  core::Points flat(2000, 3);
+  for (Eigen::Index i = 0; i < flat.rows(); ++i) {
+    flat.row(i) << static_cast<float>(i % 50) * 0.5f - 12.f, static_cast<float>(i / 50) * 0.5f - 10.f, -1.7f;
+  }
+  EXPECT_THROW(stream.push(flat), core::Error);
+  EXPECT_EQ(stream.poses().size(), 1u);
+  const std::optional<StreamPair> next = stream.push(seq.sweeps[1].xyz);
+  ASSERT_TRUE(next.has_value());
+  EXPECT_EQ(next->pair.pos1.rows(), seq.sweeps[0].xyz.rows());
+  EXPECT_EQ(stream.poses().size(), 2u);
 }
 
 TEST(LabelFreeStream, AnEmptySweepIsAnErrorThatLeavesTheStreamAsItWas) {

@@ -7,6 +7,7 @@
 #include <array>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <random>
 
 #include "sceneflow/core/error.hpp"
@@ -46,6 +47,23 @@ TEST(PointIndex, NearestAndWithinMatchBruteForce) {
   }
   const float origin[3] = {0.f, 0.f, 0.f};
   EXPECT_EQ(PointIndex(core::Points(0, 3)).nearest(origin).index, -1);
+}
+
+TEST(PointIndex, AMovedIndexStillAnswers) {
+  const core::Points cloud = random_cloud(300, 5.f, 5);
+  std::optional<PointIndex> held;
+  {
+    PointIndex built(cloud);
+    held.emplace(std::move(built));
+  }  // the index it was moved from is gone
+  PointIndex assigned(core::Points(0, 3));
+  assigned = std::move(*held);
+  held.reset();
+  for (Eigen::Index i = 0; i < cloud.rows(); i += 37) {
+    const float query[3] = {cloud(i, 0), cloud(i, 1), cloud(i, 2)};
+    EXPECT_EQ(assigned.nearest(query).index, i);
+    EXPECT_EQ(assigned.nearest(query).dist2, 0.f);
+  }
 }
 
 TEST(PointIndex, SurfaceNormalsOfAPlaneAndNoneOnALine) {
@@ -385,6 +403,41 @@ TEST(ClusterRefinement, LeavesClustersTheEgoMotionExplainsUnsearched) {
   // Without an ego motion there is nothing to call explained: every cluster is searched.
   refine_flow_by_clusters(pos1, zero, pos2, options, &stats, nullptr);
   EXPECT_EQ(stats.still_by_score, 0);
+}
+
+TEST(ClusterRefinement, GivesTheSameFlowFromFramesClusteredBeforehand) {
+  const ManyClusters m = many_clusters();
+  const core::Points pos2 = m.pos2.topRows(m.pos2.rows() - 400);  // one box less, so the frames differ in size
+  const RigidMotion ego;
+  ClusterRefinementOptions options;
+  options.max_registered_points = 200;
+  ClusterRefinementStats own_stats, given_stats;
+  const core::Points own = refine_flow_by_clusters(m.pos1, m.flow, pos2, options, &own_stats, &ego);
+  const FrameClusters c1 = cluster_frame(m.pos1, options), c2 = cluster_frame(pos2, options);
+  EXPECT_EQ(c1.labels, euclidean_clusters(m.pos1, options.cluster_radius, options.min_cluster_points));
+  const PointIndex index2(pos2);
+  ClusterFrames frames;
+  frames.clusters1 = &c1;
+  frames.clusters2 = &c2;
+  frames.index2 = &index2;
+  const core::Points given =
+      refine_flow_by_clusters(m.pos1, m.flow, pos2, options, &given_stats, &ego, nullptr, &frames);
+  EXPECT_EQ((own - given).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(given_stats.clusters, own_stats.clusters);
+  EXPECT_EQ(given_stats.icp_chosen, own_stats.icp_chosen);
+  // Parts that are not of these frames, or of another linkage, are refused rather than used.
+  ClusterFrames swapped = frames;
+  swapped.clusters1 = &c2;
+  swapped.clusters2 = &c1;
+  EXPECT_THROW(refine_flow_by_clusters(m.pos1, m.flow, pos2, options, nullptr, &ego, nullptr, &swapped), core::Error);
+  ClusterRefinementOptions wider = options;
+  wider.cluster_radius = 2.0;
+  EXPECT_THROW(refine_flow_by_clusters(m.pos1, m.flow, pos2, wider, nullptr, &ego, nullptr, &frames), core::Error);
+  const PointIndex index1(m.pos1);
+  ClusterFrames wrong_index;
+  wrong_index.index2 = &index1;
+  EXPECT_THROW(refine_flow_by_clusters(m.pos1, m.flow, pos2, options, nullptr, &ego, nullptr, &wrong_index),
+               core::Error);
 }
 
 TEST(ClusterRefinement, GivesTheSameFlowOnAnyNumberOfThreads) {

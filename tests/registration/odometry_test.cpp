@@ -75,6 +75,25 @@ TEST(Odometry, FollowsADrivingSensorToCentimetres) {
   EXPECT_EQ(odometry.poses().size(), 12u);
 }
 
+TEST(Odometry, LocatingASweepChangesNothingUntilItIsAccepted) {
+  const std::vector<Eigen::Vector3d> world = street(2);
+  Odometry whole, in_steps;
+  for (int k = 0; k < 5; ++k) {
+    const core::Points sweep = sweep_from(world, pose_at(k, 1.0, 0.02));
+    const OdometryStep expected = whole.register_sweep(sweep);
+    if (k % 2 == 0) in_steps.index_map();  // built ahead on some sweeps, in locate() on the others
+    const Odometry::Located located = in_steps.locate(sweep);
+    EXPECT_EQ(in_steps.poses().size(), static_cast<std::size_t>(k));
+    // A second locate of the same sweep finds the same pose: the first one left the state as it was.
+    EXPECT_EQ(in_steps.locate(sweep).step.pose, located.step.pose);
+    const OdometryStep got = in_steps.accept(located);
+    EXPECT_EQ(got.pose, expected.pose) << "sweep " << k;
+    EXPECT_EQ(got.correspondences, expected.correspondences);
+    EXPECT_EQ(got.sigma, expected.sigma);
+  }
+  EXPECT_EQ(in_steps.map_points().rows(), whole.map_points().rows());
+}
+
 TEST(Odometry, AzimuthTimesRunFromBehindThroughTheLeftToTheFront) {
   core::Points p(4, 3);
   p << -10, 0.01f, 0, 0, 10, 0, 10, 0, 0, 0, -10, 0;

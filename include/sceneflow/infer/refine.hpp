@@ -50,11 +50,14 @@ struct RefineOptions {
 ///   the prediction's rule); ground points and points without a prediction keep
 ///   their flow. The points the network gave a flow itself (prediction.from_network) are the ones the clusters'
 ///   min_estimated_motion listens to.
+/// `frames` (optional) holds the clusters step's parts computed beforehand, for the rows it refines: the
+/// clusters of those frame-1 points, and the clusters and kd-tree of the non-ground frame-2 points.
 /// Returns what the clusters refinement did (zeros without it). Throws core::Error when the prediction does not
 /// match the pair's frame 1.
 registration::ClusterRefinementStats refine_prediction(const core::FramePair& pair, FlowPrediction& prediction,
                                                        const data::GroundRemovalOptions& ground,
-                                                       const RefineOptions& options);
+                                                       const RefineOptions& options,
+                                                       const registration::ClusterFrames* frames = nullptr);
 
 /// The flow without a network: every point moves with the ego motion of `ego` (ICP of the non-ground points, or the
 /// pair's poses), the points `ground` removes marked as ground; its ego_motion is set, as the clusters step's

@@ -7,11 +7,13 @@
 
 #include <Eigen/Core>
 #include <optional>
+#include <thread>
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/infer/predict.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/registration/odometry.hpp"
 
 namespace sceneflow::infer {
@@ -20,6 +22,10 @@ struct StreamOptions {
   data::GroundRemovalOptions ground;     ///< by the sweep's own points (not labels or a map)
   registration::OdometryOptions odometry;
   RefineOptions refine;                  ///< rigid and clusters steps (no network, so no tto)
+  /// Each sweep's ground and clusters beside its odometry, the map's kd-tree for the next sweep beside the pair's
+  /// refinement, and each sweep's clusters kept from the pair where it is frame 2 for the one where it is frame 1.
+  /// False: one stage after another, each pair clustering both of its frames (the same flows, more time).
+  bool concurrent = true;
 };
 
 /// One pair of the stream: frame 1 the previous sweep, frame 2 the one just pushed, ego_motion the odometry's.
@@ -32,6 +38,9 @@ class LabelFreeStream {
  public:
   /// Throws core::ConfigError for ground removal by labels or a map, and for a refinement that needs a network.
   explicit LabelFreeStream(StreamOptions options);
+  ~LabelFreeStream();
+  LabelFreeStream(const LabelFreeStream&) = delete;
+  LabelFreeStream& operator=(const LabelFreeStream&) = delete;
 
   /// The next sweep [N,3] in its sensor frame. Returns the flow of the previous sweep's points to it, or nothing
   /// for the first sweep. Throws core::Error for an empty sweep or one the ground removal leaves empty; the
@@ -47,12 +56,16 @@ class LabelFreeStream {
   struct Sweep {
     core::Points points;
     data::Indices non_ground;
-    Eigen::Matrix4d pose;
+    registration::FrameClusters clusters;  // of the non-ground points (concurrent streams with clusters)
+    Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
   };
+  void finish_map_index();
+
   StreamOptions options_;
   registration::Odometry odometry_;
   registration::OdometryStep last_step_;
   std::optional<Sweep> previous_;
+  std::thread map_indexer_;  // builds the odometry map's kd-tree for the next sweep
 };
 
 }  // namespace sceneflow::infer

@@ -9,6 +9,7 @@
 
 #include "sceneflow/core/point_cloud.hpp"
 #include "sceneflow/registration/icp.hpp"
+#include "sceneflow/registration/point_index.hpp"
 
 namespace sceneflow::registration {
 
@@ -105,6 +106,26 @@ struct ClusterRefinementStats {
   ClusterRefinementStats& operator+=(const ClusterRefinementStats& o);
 };
 
+/// A frame's clusters at the refinement's linkage, as the refinement makes them from the frame alone. In a
+/// sequence each sweep is frame 2 of one pair and frame 1 of the next, so a caller that keeps them (and frame 2's
+/// kd-tree, ClusterFrames) computes them once per sweep instead of twice.
+struct FrameClusters {
+  std::vector<std::int32_t> labels;  ///< euclidean_clusters(points, cluster_radius, max(3, min_cluster_points))
+  double radius = 0;                 ///< the linkage and smallest cluster they were made with
+  std::int64_t min_points = 0;
+};
+
+/// The clusters of `points` [N,3] as refine_flow_by_clusters makes them under `options`.
+FrameClusters cluster_frame(const core::Points& points, const ClusterRefinementOptions& options);
+
+/// Precomputed parts for refine_flow_by_clusters; each one absent (null) is computed there. They must be of the
+/// very pos1 and pos2 it is given: a size or linkage that does not match throws core::Error.
+struct ClusterFrames {
+  const FrameClusters* clusters1 = nullptr;  ///< of pos1
+  const FrameClusters* clusters2 = nullptr;  ///< of pos2 (used for the search's hypotheses)
+  const PointIndex* index2 = nullptr;        ///< over pos2
+};
+
 /// The refined flow of `pos1` [N,3] (non-ground frame-1 points) given its flow estimate `flow` [N,3] and
 /// `pos2` [M,3] (non-ground frame-2 points): every point of a cluster gets the cluster's rigid motion, points
 /// outside clusters keep their flow. With an `ego_motion` (the sensor's motion the estimate was made under),
@@ -115,10 +136,11 @@ struct ClusterRefinementStats {
 /// estimate leaves within min_estimated_motion of the ego motion keep it without a search. `informed` [N] (1 where
 /// the estimate speaks for the point; absent: everywhere) limits that rule to clusters at least half informed:
 /// where a network saw only part of the sweep, the clusters it did not see are searched. Throws core::Error when
-/// pos1, flow and `informed` differ in size.
+/// pos1, flow and `informed` differ in size. `frames` gives parts computed beforehand (the same results).
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
                                      const ClusterRefinementOptions& options = {},
                                      ClusterRefinementStats* stats = nullptr, const RigidMotion* ego_motion = nullptr,
-                                     const std::vector<std::uint8_t>* informed = nullptr);
+                                     const std::vector<std::uint8_t>* informed = nullptr,
+                                     const ClusterFrames* frames = nullptr);
 
 }  // namespace sceneflow::registration

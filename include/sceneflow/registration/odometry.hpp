@@ -18,10 +18,12 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "sceneflow/core/point_cloud.hpp"
+#include "sceneflow/registration/point_index.hpp"
 
 namespace sceneflow::registration {
 
@@ -67,8 +69,24 @@ class Odometry {
 
   /// Registers the next sweep of the sequence ([N,3], its sensor frame; the first sweep defines the world) and
   /// adds it to the map. With options.deskew, the sweep is deskewed first (azimuth_times, the predicted motion)
-  /// and the map holds the deskewed points.
+  /// and the map holds the deskewed points. The same as accept(locate(sweep)).
   OdometryStep register_sweep(const core::Points& sweep);
+
+  /// A sweep registered but not yet added: its step and what accept() adds to the state.
+  struct Located {
+    OdometryStep step;
+    std::vector<Eigen::Vector3d> world;  ///< the sweep's map points (one per voxel of 0.5·voxel_size), world frame
+    std::optional<double> deviation2;    ///< its squared prediction error, where it moved enough to count
+  };
+  /// The registration of the next sweep without changing the odometry (but for its map's kd-tree, built here
+  /// if index_map() has not built it): a caller can register a sweep beside other work and add it only once the
+  /// sweep turns out usable.
+  Located locate(const core::Points& sweep);
+  /// Adds a sweep located by locate() on the current state; returns its step.
+  OdometryStep accept(Located located);
+  /// Builds the map's kd-tree for the next locate() now (it is built there otherwise), so that a caller can
+  /// build it beside other work. Not to be called at the same time as locate() or accept().
+  void index_map();
 
   /// The poses so far, one per registered sweep.
   const std::vector<Eigen::Matrix4d>& poses() const { return poses_; }
@@ -81,6 +99,7 @@ class Odometry {
   std::vector<Eigen::Matrix4d> poses_;
   std::vector<double> deviations2_;  // squared prediction errors of the sweeps that moved
   std::unique_ptr<VoxelMap> map_;
+  std::unique_ptr<PointIndex> map_index_;  // over map_points(); null once the map has changed
 };
 
 }  // namespace sceneflow::registration
