@@ -9,12 +9,15 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <random>
 
 #include "sceneflow/data/transforms.hpp"
 #include "sceneflow/infer/refine.hpp"
+#include "sceneflow/infer/stream.hpp"
 #include "sceneflow/io/cloud_file.hpp"
 #include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/sim/dataset.hpp"
@@ -108,6 +111,56 @@ void BM_RigidClustersKittiRaw(benchmark::State& state) {
   run_label_free_pipeline(state, *pair);
 }
 BENCHMARK(BM_RigidClustersKittiRaw)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The streamed label-free pipeline over the whole real KITTI raw drive 0005 (154 sweeps, 122k points each, read
+// into memory first): RANSAC ground, odometry with deskewing, clusters at the fast settings and
+// --cluster-static-score 0.08, as `infer DRIVE --format sweeps --ego-motion odometry` runs it. One iteration is one
+// pass over the drive; the counters give the median and 90th percentile of the time from a sweep's push to its
+// pair's flow. arg 0: threads; arg 1: 0 one stage after another and each pair clustering both of its frames (the
+// implementation before StreamOptions::concurrent), 1 concurrent (the default). The same flows either way
+// (LabelFreeStreamModes tests).
+void BM_StreamKittiRaw(benchmark::State& state) {
+  static const std::vector<core::Points> sweeps = [] {
+    std::vector<core::Points> out;
+    const std::filesystem::path dir = std::filesystem::path(SCENEFLOW_REALDATA_DIR) / "kitti-raw-2011_09_26_drive_0005";
+    for (int k = 0;; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%010d.bin.zst", k);
+      if (!std::filesystem::exists(dir / name)) break;
+      out.push_back(io::read_cloud((dir / name).string()).xyz);
+    }
+    return out;
+  }();
+  if (sweeps.size() < 2) {
+    state.SkipWithError("no real sweeps: ../shared/realdata/kitti-raw-2011_09_26_drive_0005 is absent");
+    return;
+  }
+  at::set_num_threads(static_cast<int>(state.range(0)));
+  infer::StreamOptions o;
+  o.ground = ransac_ground();
+  o.odometry.deskew = true;
+  o.refine.method = infer::Refinement::kClusters;
+  o.refine.clusters.max_registered_points = 1000;
+  o.refine.clusters.static_score = 0.08;
+  o.concurrent = state.range(1) == 1;
+  std::vector<double> latency;
+  for (auto _ : state) {
+    infer::LabelFreeStream stream(o);
+    for (const core::Points& sweep : sweeps) {
+      const auto start = std::chrono::steady_clock::now();
+      const std::optional<infer::StreamPair> out = stream.push(sweep);
+      if (out) {
+        latency.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        benchmark::DoNotOptimize(out->prediction.flow.data());
+      }
+    }
+  }
+  std::sort(latency.begin(), latency.end());
+  state.counters["median_ms"] = latency[latency.size() / 2];
+  state.counters["p90_ms"] = latency[latency.size() * 9 / 10];
+  state.counters["pairs/s"] = benchmark::Counter(static_cast<double>(latency.size()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_StreamKittiRaw)->ArgsProduct({{1, 2}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The pipeline's stages one by one on the same pair, each from the previous stage's output computed once outside
 // the timed loop: where a pair's time goes.

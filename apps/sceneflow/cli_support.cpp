@@ -105,6 +105,17 @@ void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold) {
       ->capture_default_str();
 }
 
+void add_network_scope_option(CLI::App* cmd, std::string& scope) {
+  cmd->add_option("--network-scope", scope,
+                  "Where the network runs: everywhere (every point of its domain) or unexplained (only the clusters "
+                  "the ego motion does not explain, by --cluster-static-score or --cluster-max-extent, which "
+                  "--refine clusters would give the ego motion whatever the network said; the others get the ego "
+                  "flow). unexplained needs --ego-motion, --protocol patches, --refine clusters and "
+                  "--cluster-static-score")
+      ->check(CLI::IsMember({"everywhere", "unexplained"}))
+      ->capture_default_str();
+}
+
 void add_passes_option(CLI::App* cmd, int& passes) {
   cmd->add_option("--passes", passes,
                   "Network passes: each after the first moves frame 1 by the flow so far and adds what the network "

@@ -52,6 +52,7 @@ void add_network_domain_options(CLI::App* cmd, double& max_range_m, double& fov_
 /// --gate-threshold: a hard decision of a gated model's motion gate (infer::InferenceOptions::gate_threshold);
 /// shared by infer and eval.
 void add_gate_threshold_option(CLI::App* cmd, double& gate_threshold);
+void add_network_scope_option(CLI::App* cmd, std::string& scope);
 
 /// --passes: how many network passes inference makes (InferenceOptions::passes).
 void add_passes_option(CLI::App* cmd, int& passes);

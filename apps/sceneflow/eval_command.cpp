@@ -18,6 +18,7 @@
 #include "sceneflow/eval/evaluate.hpp"
 #include "sceneflow/eval/journal.hpp"
 #include "sceneflow/infer/deskew.hpp"
+#include "sceneflow/infer/pipeline.hpp"
 #include "sceneflow/io/atomic_file.hpp"
 #include "sceneflow/io/pair_file.hpp"
 #include "sceneflow/io/poses.hpp"
@@ -45,6 +46,7 @@ struct EvalArgs {
   double max_range = 0.0;
   double fov = 360.0;
   double gate_threshold = 0.0;
+  std::string network_scope = "everywhere";
   int passes = 1;
   std::string features = "none";
   std::string mean_flow_from;
@@ -615,6 +617,30 @@ void run_eval(const EvalArgs& a, const GlobalOptions& global) {
     }
     methods = std::move(refined);
   }
+  // --network-scope unexplained: each model under each clusters refinement runs as the library's pipeline, the
+  // network only where the ego motion leaves a cluster unexplained (its stage depends on the refinement).
+  if (infer::parse_network_scope(a.network_scope, "--network-scope") == infer::NetworkScope::kUnexplained) {
+    if (a.models.empty()) throw CLI::ValidationError("--network-scope", "unexplained says where a network runs: give --model");
+    std::vector<Method> scoped;
+    for (Method& m : methods) {
+      // A model's own stage was added with its method, so the variant's method index is its stage's.
+      const auto variant = std::find_if(variants.begin(), variants.end(),
+                                        [&](const ModelVariant& v) { return v.method == m.stage; });
+      if (m.kind != "model" || variant == variants.end() || !m.refine || !infer::uses_clusters(m.refine->method) ||
+          infer::uses_test_time(m.refine->method)) {
+        scoped.push_back(std::move(m));
+        continue;
+      }
+      auto model = std::make_shared<nn::FlowNet3D>(variant->model);
+      auto pipeline = std::make_shared<const infer::Pipeline>(
+          infer::PipelineOptions{variant->options, *m.refine, std::nullopt, infer::NetworkScope::kUnexplained},
+          model.get());
+      stages.push_back({[model, pipeline](const core::FramePair& pair) { return pipeline->run(pair); },
+                        stages[m.stage].deskew_by});
+      scoped.push_back({m.name + " [network unexplained]", m.kind, stages.size() - 1, std::nullopt});
+    }
+    methods = std::move(scoped);
+  }
   eval::EvalOptions options;
   options.moving_threshold = a.moving_threshold;
   options.drop_non_finite = a.drop_non_finite;
@@ -885,6 +911,7 @@ void add_eval_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
+  add_network_scope_option(cmd, a->network_scope);
   add_passes_option(cmd, a->passes);
   add_features_option(cmd, a->features);
   cmd->add_option("--json", a->json, "Write every number (with per-scene results) to this JSON file");

@@ -67,6 +67,7 @@ struct InferArgs {
   double max_range = 0.0;
   double fov = 360.0;
   double gate_threshold = 0.0;
+  std::string network_scope = "everywhere";
   int passes = 1;
   std::string features = "none";
   std::uint64_t seed = 0;
@@ -441,7 +442,11 @@ void run_infer(const InferArgs& a, const GlobalOptions& global) {
   check_gate_threshold(a.gate_threshold, model, a.model);
   // The library's pipeline of a pair (the Python module runs the same): the network or the rigid ego flow, the
   // refinements, and with --deskew-flow all of it between deskewed frames.
-  const infer::Pipeline pipeline(infer::PipelineOptions{options, refine, deskew}, model);
+  const infer::NetworkScope scope = infer::parse_network_scope(a.network_scope, "--network-scope");
+  if (scope == infer::NetworkScope::kUnexplained && model == nullptr) {
+    throw CLI::ValidationError("--network-scope", "unexplained says where a network runs: give --model");
+  }
+  const infer::Pipeline pipeline(infer::PipelineOptions{options, refine, deskew, scope}, model);
   io::ReadOptions read;
   read.drop_non_finite = a.drop_non_finite;
 
@@ -581,6 +586,7 @@ void add_infer_command(CLI::App& app, const GlobalOptions& global) {
   add_icp_search_option(cmd, a->icp_search);
   add_network_domain_options(cmd, a->max_range, a->fov);
   add_gate_threshold_option(cmd, a->gate_threshold);
+  add_network_scope_option(cmd, a->network_scope);
   add_passes_option(cmd, a->passes);
   add_features_option(cmd, a->features);
   cmd->add_option("--refine", a->refine,

@@ -252,6 +252,7 @@ PipelineArgs pipeline_args(const py::kwargs& kw) {
   double height_threshold = -1.4, icp_voxel = 0.0, icp_search = registration::TranslationSearchOptions{}.radius;
   double sweep_rate = 10.0;
   bool deskew_flow = false;
+  std::string network_scope = "everywhere";
   o.num_points = 2048;
   o.batch_size = 8;
   for (const auto& [key_handle, value] : kw) {
@@ -287,6 +288,7 @@ PipelineArgs pipeline_args(const py::kwargs& kw) {
     else if (key == "fov") set(o.fov_deg);
     else if (key == "gate_threshold") set(o.gate_threshold);
     else if (key == "passes") set(o.passes);
+    else if (key == "network_scope") network_scope = value.cast<std::string>();
     else if (key == "features") features = value.cast<std::string>();
     else if (key == "device") o.device = value.cast<std::string>();
     else if (key == "refine") refine = value.cast<std::string>();
@@ -343,6 +345,7 @@ PipelineArgs pipeline_args(const py::kwargs& kw) {
   r.method = infer::parse_refinement(refine, "refine");
   r.clusters.icp.metric = registration::parse_icp_metric(cluster_icp_metric, "cluster_icp_metric");
   if (deskew_flow) out.options.deskew_sweep_rate_hz = sweep_rate;
+  out.options.network_scope = infer::parse_network_scope(network_scope, "network_scope");
   return out;
 }
 

@@ -1,5 +1,6 @@
 #include "sceneflow/infer/pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -7,6 +8,14 @@
 #include "sceneflow/infer/deskew.hpp"
 
 namespace sceneflow::infer {
+
+NetworkScope parse_network_scope(const std::string& text, const std::string& key) {
+  if (text == "everywhere") return NetworkScope::kEverywhere;
+  if (text == "unexplained") return NetworkScope::kUnexplained;
+  throw core::ConfigError(key, "unknown network scope '" + text + "' (expected everywhere or unexplained)");
+}
+
+std::string to_string(NetworkScope scope) { return scope == NetworkScope::kUnexplained ? "unexplained" : "everywhere"; }
 
 Pipeline::Pipeline(PipelineOptions options, nn::FlowNet3D* model) : options_(std::move(options)), model_(model) {
   const bool ego = options_.inference.ego.source != registration::EgoMotion::kNone;
@@ -16,6 +25,18 @@ Pipeline::Pipeline(PipelineOptions options, nn::FlowNet3D* model) : options_(std
   if (model_ == nullptr && uses_test_time(options_.refine.method)) {
     throw core::ConfigError("refine", to_string(options_.refine.method) + " fine-tunes the network: it needs a model");
   }
+  if (options_.network_scope == NetworkScope::kUnexplained) {
+    const auto needs = [](const std::string& what) {
+      throw core::ConfigError("network_scope", "unexplained needs " + what);
+    };
+    if (model_ == nullptr) needs("a model");
+    if (!ego) needs("an ego motion (icp, poses)");
+    if (options_.inference.protocol != Protocol::kPatches) needs("the patch protocol");
+    if (!uses_clusters(options_.refine.method) || uses_test_time(options_.refine.method)) {
+      needs("the clusters refinement without test-time training");
+    }
+    if (!(options_.refine.clusters.static_score > 0)) needs("a cluster static score (--cluster-static-score)");
+  }
   if (options_.deskew_sweep_rate_hz) {
     if (!ego) throw core::ConfigError("deskew_flow", "deskews by the pipeline's ego motion: give an ego motion");
     if (!(std::isfinite(*options_.deskew_sweep_rate_hz) && *options_.deskew_sweep_rate_hz > 0)) {
@@ -24,7 +45,31 @@ Pipeline::Pipeline(PipelineOptions options, nn::FlowNet3D* model) : options_(std
   }
 }
 
+FlowPrediction Pipeline::run_where_unexplained(const core::FramePair& pair) const {
+  NetworkInput input = network_input(pair, options_.inference);
+  const registration::ClusterRefinementOptions& clusters = options_.refine.clusters;
+  // The frames as the clusters step sees them: the non-ground points (the rows it refines, ascending), uncompensated.
+  const core::Points points1 = core::select_rows(pair.pos1, input.keep1);
+  const registration::FrameClusters clusters1 = registration::cluster_frame(points1, clusters);
+  const registration::PointIndex index2(core::select_rows(pair.pos2, input.keep2));
+  registration::ClusterFrames frames;
+  frames.clusters1 = &clusters1;
+  frames.index2 = &index2;
+  const std::vector<std::uint8_t> explained =
+      registration::explained_by_motion(points1, index2.points(), *input.ego, clusters, &frames);
+  input.wanted.resize(input.domain1.size());
+  for (std::size_t k = 0; k < input.domain1.size(); ++k) {
+    input.wanted[k] = explained[static_cast<std::size_t>(input.domain1[k])] ? 0 : 1;
+  }
+  FlowPrediction p = predict_flow(*model_, pair, input, options_.inference);
+  const bool ascending = std::is_sorted(input.keep1.begin(), input.keep1.end()) &&
+                         std::adjacent_find(input.keep1.begin(), input.keep1.end()) == input.keep1.end();
+  refine_prediction(pair, p, options_.inference.ground, options_.refine, ascending ? &frames : nullptr);
+  return p;
+}
+
 FlowPrediction Pipeline::run_as_recorded(const core::FramePair& pair) const {
+  if (model_ != nullptr && options_.network_scope == NetworkScope::kUnexplained) return run_where_unexplained(pair);
   if (model_ != nullptr) return predict_refined(*model_, pair, options_.inference, options_.refine);
   FlowPrediction p = predict_rigid(pair, options_.inference.ground, options_.inference.ego);
   refine_prediction(pair, p, options_.inference.ground, options_.refine);

@@ -95,6 +95,7 @@ struct Frames {
   const core::Points& pos2;
   const core::Points* color1 = nullptr;
   const core::Points* color2 = nullptr;
+  const std::vector<std::uint8_t>* wanted = nullptr;  // NetworkInput::wanted, where given
 };
 
 // [B,n,3] colours of the windows, or undefined (zero features) without colours.
@@ -133,9 +134,45 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
   const core::Points& pos2 = frames.pos2;
   const std::int64_t n = options.num_points;
   const std::int64_t n1 = pos1.rows();
-  const std::int64_t seeds = std::min(n1, std::max<std::int64_t>(1, (2 * n1 + n - 1) / n));
-  std::mt19937_64 unused(0);  // farthest-point sampling draws nothing
-  const Indices seed_index = sample(pos1, seeds, Sampling::kFarthestPoint, unused);
+  // Without a mask, 2·N1/N seeds by farthest-point sampling cover the frame about twice. With one, seeds are
+  // taken among the wanted points not yet in a patch, each the farthest from the seeds so far, until every wanted
+  // point is in one: a few patches cover a few moving objects, wherever they are.
+  const std::vector<std::uint8_t>* wanted = frames.wanted;
+  const auto is_wanted = [wanted](std::int64_t i) { return !wanted || (*wanted)[static_cast<std::size_t>(i)] != 0; };
+  Indices seed_index;
+  std::vector<Indices> seed_patch1;  // each seed's frame-1 patch, where the covering found it already
+  if (wanted) {
+    Indices rows;
+    for (std::int64_t i = 0; i < n1; ++i) {
+      if (is_wanted(i)) rows.push_back(i);
+    }
+    if (rows.empty()) return;
+    std::vector<std::uint8_t> covered(static_cast<std::size_t>(n1), 0);
+    std::vector<float> gap(rows.size(), std::numeric_limits<float>::infinity());
+    std::size_t next = 0;  // the first wanted point starts, as farthest-point sampling's first index does
+    while (true) {
+      const std::int64_t seed = rows[next];
+      const Eigen::Vector3f centre = pos1.row(seed).transpose();
+      Indices patch = data::nearest_indices(pos1, centre, n);
+      for (std::int64_t i : patch) covered[static_cast<std::size_t>(i)] = 1;
+      seed_index.push_back(seed);
+      seed_patch1.push_back(std::move(patch));
+      float farthest = -1.f;
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        gap[k] = std::min(gap[k], (pos1.row(rows[k]).transpose() - centre).squaredNorm());
+        if (!covered[static_cast<std::size_t>(rows[k])] && gap[k] > farthest) {
+          farthest = gap[k];
+          next = k;
+        }
+      }
+      if (farthest < 0.f) break;  // every wanted point is in a patch
+    }
+  } else {
+    const std::int64_t seeds = std::min(n1, std::max<std::int64_t>(1, (2 * n1 + n - 1) / n));
+    std::mt19937_64 unused(0);  // farthest-point sampling draws nothing
+    seed_index = sample(pos1, seeds, Sampling::kFarthestPoint, unused);
+  }
+  const auto seeds = static_cast<std::int64_t>(seed_index.size());
   std::vector<float> best(static_cast<std::size_t>(n1), std::numeric_limits<float>::infinity());
   const auto batch = std::max<std::int64_t>(1, options.batch_size);
   for (std::int64_t first = 0; first < seeds; first += batch) {
@@ -145,7 +182,8 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
     at::Tensor in1 = at::empty({b, n, 3}, at::kFloat), in2 = at::empty({b, n, 3}, at::kFloat);
     for (std::int64_t k = first; k < last; ++k) {
       const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
-      Indices idx1 = data::nearest_indices(pos1, centre, n);
+      Indices idx1 = seed_patch1.empty() ? data::nearest_indices(pos1, centre, n)
+                                         : std::move(seed_patch1[static_cast<std::size_t>(k)]);
       Indices idx2 = data::nearest_indices(pos2, centre, n);
       core::Points p1 = core::select_rows(pos1, idx1), p2 = core::select_rows(pos2, idx2);
       const Eigen::Vector3f offset = -data::centroid(p1);
@@ -164,6 +202,7 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
       const Indices& idx1 = patches1[static_cast<std::size_t>(k - first)];
       for (std::int64_t i = 0; i < n; ++i) {
         const auto p = static_cast<std::size_t>(idx1[static_cast<std::size_t>(i)]);
+        if (!is_wanted(static_cast<std::int64_t>(p))) continue;  // in the patch for its context only
         const float d = (pos1.row(static_cast<Eigen::Index>(p)).transpose() - centre).squaredNorm();
         const float* f = src + ((k - first) * n + i) * 3;
         if (d < best[p]) {
@@ -175,7 +214,9 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
     }
   }
   Indices done, missing;
-  for (std::int64_t i = 0; i < n1; ++i) (predicted[static_cast<std::size_t>(i)] ? done : missing).push_back(i);
+  for (std::int64_t i = 0; i < n1; ++i) {
+    if (is_wanted(i)) (predicted[static_cast<std::size_t>(i)] ? done : missing).push_back(i);
+  }
   if (missing.empty() || done.empty()) return;
   const core::Points known = core::select_rows(pos1, done);
   const at::Tensor filled = ops::three_interpolate(to_tensor(core::select_rows(pos1, missing)).unsqueeze(0),
@@ -217,6 +258,7 @@ void predict_centred(nn::FlowNet3D& model, const Frames& frames, const Inference
     predict_patches(model, frames, options, flow, predicted);
     return;
   }
+  if (frames.wanted) throw core::ConfigError("protocol", "a network run on part of the points needs the patch protocol");
 
   std::vector<std::pair<Indices, Indices>> windows;
   for (std::int64_t start = 0; start + n <= n1 && start + n <= n2; start += n) {
@@ -261,7 +303,8 @@ void predict_passes(nn::FlowNet3D& model, const Frames& frames, const InferenceO
     core::Points step;
     std::vector<std::uint8_t> step_predicted;
     const core::Points moved = frames.pos1 + flow;
-    predict_centred(model, Frames{moved, frames.pos2, frames.color1, frames.color2}, options, step, step_predicted);
+    predict_centred(model, Frames{moved, frames.pos2, frames.color1, frames.color2, frames.wanted}, options, step,
+                    step_predicted);
     for (Eigen::Index i = 0; i < flow.rows(); ++i) {
       if (predicted[static_cast<std::size_t>(i)] && step_predicted[static_cast<std::size_t>(i)])
         flow.row(i) += step.row(i);
@@ -334,8 +377,15 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
     throw core::ConfigError(
         "features", "color needs a model with in_features 3, got " + std::to_string(model->options().in_features()));
   }
+  const bool partial = !input.wanted.empty();
+  if (partial && input.wanted.size() != domain1.size()) {
+    throw core::Error("inference: the wanted mask does not match the network's frame-1 points");
+  }
+  if (partial && !compensated) {
+    throw core::ConfigError("ego_motion", "a network run on part of the points gives the rest the ego flow: give one");
+  }
   const Frames frames{input.pos1, input.pos2, input.color1 ? &*input.color1 : nullptr,
-                      input.color2 ? &*input.color2 : nullptr};
+                      input.color2 ? &*input.color2 : nullptr, partial ? &input.wanted : nullptr};
   predict_passes(model, frames, options, flow, predicted);
   if (compensated) flow = registration::compose_flow(input.uncentred1, ego, flow);
 
@@ -357,13 +407,15 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
     result.flow.row(static_cast<Eigen::Index>(p)) = flow.row(static_cast<Eigen::Index>(i));
     if (predicted[i]) kept_predicted.push_back(static_cast<std::int64_t>(p));
   }
-  if (domain1.size() == static_cast<std::size_t>(n1)) return result;
+  if (domain1.size() == static_cast<std::size_t>(n1) && !partial) return result;
 
-  // Ground points, and non-ground points outside the network's domain.
+  // Ground points, non-ground points outside the network's domain, and domain points it was not wanted for.
   Indices rest;
   {
     std::vector<std::uint8_t> in_network(static_cast<std::size_t>(n1), 0);
-    for (std::int64_t d : domain1) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(d)])] = 1;
+    for (std::size_t i = 0; i < domain1.size(); ++i) {
+      if (!partial || input.wanted[i]) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])])] = 1;
+    }
     for (std::int64_t i = 0; i < n1; ++i) {
       if (!in_network[static_cast<std::size_t>(i)]) rest.push_back(i);
     }

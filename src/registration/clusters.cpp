@@ -475,4 +475,44 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
   return refined;
 }
 
+std::vector<std::uint8_t> explained_by_motion(const core::Points& pos1, const core::Points& pos2,
+                                              const RigidMotion& ego_motion, const ClusterRefinementOptions& options,
+                                              const ClusterFrames* frames) {
+  if (!(options.static_score > 0)) {
+    throw core::ConfigError("cluster_static_score", "must be positive for clusters to count as explained by the ego motion");
+  }
+  const ClusterFrames given = frames ? *frames : ClusterFrames{};
+  check_frame(given.clusters1, pos1, options, "frame 1");
+  if (given.index2 && given.index2->size() != pos2.rows()) {
+    throw core::Error("cluster refinement: the given frame-2 index is not of frame 2's points");
+  }
+  std::vector<std::uint8_t> explained(static_cast<std::size_t>(pos1.rows()), 0);
+  if (pos1.rows() == 0 || pos2.rows() == 0) return explained;
+  const FrameClusters own1 = given.clusters1 ? FrameClusters{} : cluster_frame(pos1, options);
+  const std::vector<std::int32_t>& labels = given.clusters1 ? given.clusters1->labels : own1.labels;
+  std::optional<PointIndex> own_index;
+  if (!given.index2) own_index.emplace(pos2);
+  const PointIndex& target = given.index2 ? *given.index2 : *own_index;
+  const std::int32_t count = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
+  std::vector<std::vector<std::int64_t>> members(static_cast<std::size_t>(count));
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] >= 0) members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
+  }
+  // The tests of refine_cluster that come before any use of the flow, on the same subset.
+  const auto clusters = static_cast<std::int64_t>(members.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (std::int64_t c = 0; c < clusters; ++c) {
+    const std::vector<std::int64_t>& rows = members[static_cast<std::size_t>(c)];
+    const core::Points source = core::select_rows(pos1, rows);
+    const bool wide = still_by_extent(source, options.max_extent);
+    const bool still =
+        wide || capped_mean_distance(ego_motion.apply(subsample(source, options.max_registered_points)), target,
+                                     options.score_cap) <= options.static_score;
+    if (still) {
+      for (std::int64_t r : rows) explained[static_cast<std::size_t>(r)] = 1;
+    }
+  }
+  return explained;
+}
+
 }  // namespace sceneflow::registration

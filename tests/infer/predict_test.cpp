@@ -186,6 +186,62 @@ TEST(PredictFlow, ColourFeaturesFollowThePatchesAndAreRequiredWhenAskedFor) {
   EXPECT_THROW(data::parse_input_features("rgb", "features"), core::ConfigError);
 }
 
+TEST(PredictFlow, AWantedMaskRunsTheNetworkThereAndGivesTheRestTheEgoFlow) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(600, 550, 21);
+  const registration::RigidMotion ego = test::yaw_motion(0.03f, Eigen::Vector3f(0.4f, -0.1f, 0.f));
+  pair.ego_motion = ego.matrix();
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 128;
+  options.ego.source = registration::EgoMotion::kPoses;
+  NetworkInput input = network_input(pair, options);
+  // The points with x < -2 are wanted: a corner of the frame, as a moving object would be.
+  input.wanted.assign(input.domain1.size(), 0);
+  for (std::size_t k = 0; k < input.domain1.size(); ++k) input.wanted[k] = input.uncentred1(static_cast<Eigen::Index>(k), 0) < -2.f;
+  const FlowPrediction p = predict_flow(model, pair, input, options);
+  const core::Points ego_flow = registration::ego_flow(pair.pos1, ego);
+  const FlowPrediction all = predict_flow(model, pair, network_input(pair, options), options);
+  std::int64_t wanted = 0;
+  for (std::size_t k = 0; k < input.domain1.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(input.keep1[static_cast<std::size_t>(input.domain1[k])]);
+    EXPECT_EQ(p.predicted[static_cast<std::size_t>(i)], 1);
+    EXPECT_EQ(p.from_network[static_cast<std::size_t>(i)], input.wanted[k]) << "point " << i;
+    if (input.wanted[k]) {
+      ++wanted;
+      EXPECT_TRUE(p.flow.row(i).allFinite());
+    } else {
+      EXPECT_EQ((p.flow.row(i) - ego_flow.row(i)).cwiseAbs().maxCoeff(), 0.f) << "point " << i;
+    }
+  }
+  EXPECT_GT(wanted, 50);
+  // The network did speak where wanted: its flow departs from the ego flow there (a random network's residual).
+  double departure = 0;
+  for (Eigen::Index i = 0; i < pair.pos1.rows(); ++i) {
+    if (p.from_network[static_cast<std::size_t>(i)]) departure += (p.flow.row(i) - ego_flow.row(i)).norm();
+  }
+  EXPECT_GT(departure / static_cast<double>(wanted), 1e-3);
+  EXPECT_EQ(std::count(all.from_network.begin(), all.from_network.end(), 1), pair.pos1.rows());
+  // Nothing wanted: the ego flow everywhere, no network.
+  NetworkInput none = network_input(pair, options);
+  none.wanted.assign(none.domain1.size(), 0);
+  const FlowPrediction rigid = predict_flow(model, pair, none, options);
+  EXPECT_EQ((rigid.flow - ego_flow).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(std::count(rigid.from_network.begin(), rigid.from_network.end(), 1), 0);
+  // A mask of another size, another protocol, or no ego motion to give the rest: refused.
+  NetworkInput short_mask = network_input(pair, options);
+  short_mask.wanted.assign(short_mask.domain1.size() - 1, 1);
+  EXPECT_THROW(predict_flow(model, pair, short_mask, options), core::Error);
+  InferenceOptions chunks = options;
+  chunks.protocol = Protocol::kChunks;
+  EXPECT_THROW(predict_flow(model, pair, input, chunks), core::ConfigError);
+  InferenceOptions raw = options;
+  raw.ego.source = registration::EgoMotion::kNone;
+  NetworkInput uncompensated = network_input(pair, raw);
+  uncompensated.wanted.assign(uncompensated.domain1.size(), 1);
+  EXPECT_THROW(predict_flow(model, pair, uncompensated, raw), core::ConfigError);
+}
+
 TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRest) {
   nn::FlowNet3D model(test::small_options().motion_gate(true));
   test::randomize_batch_norm(model, 5);

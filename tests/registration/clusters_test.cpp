@@ -440,6 +440,35 @@ TEST(ClusterRefinement, GivesTheSameFlowFromFramesClusteredBeforehand) {
                core::Error);
 }
 
+TEST(ClusterRefinement, TheEgoMotionExplainsThePoleButNotTheCar) {
+  const CarAndPole scene;
+  const RigidMotion ego;
+  ClusterRefinementOptions options;
+  options.static_score = 0.08;
+  const std::vector<std::uint8_t> explained = explained_by_motion(scene.pos1, scene.pos2, ego, options);
+  ASSERT_EQ(explained.size(), 1800u);
+  EXPECT_EQ(std::count(explained.begin(), explained.begin() + 1500, 1), 0);  // the car moves 1.8 m
+  EXPECT_EQ(std::count(explained.begin() + 1500, explained.end(), 1), 300);  // the pole stands
+  // The refinement agrees: what is explained keeps the ego motion whatever the flow says.
+  const core::Points noisy = core::Points::Constant(1800, 3, 0.3f);
+  const core::Points refined = refine_flow_by_clusters(scene.pos1, noisy, scene.pos2, options, nullptr, &ego);
+  EXPECT_LT(refined.bottomRows(300).cwiseAbs().maxCoeff(), 1e-6f);
+  // Wider than max_extent counts as explained too; a car-sized extent limit leaves the car alone.
+  options.max_extent = 3.0;
+  const std::vector<std::uint8_t> wide = explained_by_motion(scene.pos1, scene.pos2, ego, options);
+  EXPECT_EQ(std::count(wide.begin(), wide.begin() + 1500, 1), 1500);  // its 4.5 m diagonal
+  options.max_extent = 0;
+  // From clusters and an index made beforehand: the same.
+  const FrameClusters c1 = cluster_frame(scene.pos1, options);
+  const PointIndex index2(scene.pos2);
+  ClusterFrames frames;
+  frames.clusters1 = &c1;
+  frames.index2 = &index2;
+  EXPECT_EQ(explained_by_motion(scene.pos1, scene.pos2, ego, options, &frames), explained);
+  options.static_score = 0;
+  EXPECT_THROW(explained_by_motion(scene.pos1, scene.pos2, ego, options), core::ConfigError);
+}
+
 TEST(ClusterRefinement, GivesTheSameFlowOnAnyNumberOfThreads) {
   const ManyClusters m = many_clusters();
   const RigidMotion ego;

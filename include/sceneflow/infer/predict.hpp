@@ -124,6 +124,11 @@ struct NetworkInput {
   std::optional<core::Points> color1, color2;
   std::optional<registration::RigidMotion> ego;  ///< with compensation
   std::optional<registration::RegistrationFit> ego_fit;  ///< its fit, where it was registered
+  /// [domain1.size()] 1 where the network is to give the flow, 0 where it need not (e.g. clusters the ego motion
+  /// explains, which the refinement gives the ego motion whatever their flow); empty: every domain point. Patches
+  /// are then seeded on the wanted points only, and the others get the ego flow, as points outside the domain do.
+  /// Needs the patch protocol and an ego motion.
+  std::vector<std::uint8_t> wanted;
 };
 
 /// The input of predict_flow (ground removal, ego motion, domain, centring). Throws as predict_flow does.

@@ -143,4 +143,12 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
                                      const std::vector<std::uint8_t>* informed = nullptr,
                                      const ClusterFrames* frames = nullptr);
 
+/// [N] 1 for the points of `pos1` [N,3] in a cluster that refine_flow_by_clusters, given `ego_motion`, leaves at
+/// the ego motion whatever the flow estimate says: one wider than max_extent, or one the ego motion explains within
+/// static_score. A network need not be run on these points. `frames` as for refine_flow_by_clusters (clusters1,
+/// index2). Throws core::ConfigError when static_score is not positive (no cluster is then explained).
+std::vector<std::uint8_t> explained_by_motion(const core::Points& pos1, const core::Points& pos2,
+                                              const RigidMotion& ego_motion, const ClusterRefinementOptions& options,
+                                              const ClusterFrames* frames = nullptr);
+
 }  // namespace sceneflow::registration
