@@ -26,4 +26,5 @@ target_link_libraries(train_bench PRIVATE sceneflow::train sceneflow::io benchma
 add_executable(refine_bench refine_bench.cpp)
 sceneflow_target_defaults(refine_bench)
 target_link_libraries(refine_bench PRIVATE sceneflow::infer sceneflow::sim sceneflow::io torch benchmark::benchmark_main)
-target_compile_definitions(refine_bench PRIVATE SCENEFLOW_REALDATA_DIR="${PROJECT_SOURCE_DIR}/../shared/realdata")
+target_compile_definitions(refine_bench PRIVATE SCENEFLOW_REALDATA_DIR="${PROJECT_SOURCE_DIR}/../shared/realdata"
+                                               SCENEFLOW_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

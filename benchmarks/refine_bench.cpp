@@ -1,7 +1,9 @@
 // The label-free pipeline of `sceneflow infer` without a network on a 120k-point 360° pair: RANSAC ground
 // removal, ICP ego motion, then the rigid-cluster refinement (--refine clusters), whole and stage by stage, on one
 // thread and two, at the default and the fast settings. The pair is a kitti-like scene cast by a 64-beam sensor at
-// 1875 azimuth steps (120,000 rays) with the whole circle kept; one more is a real KITTI raw pair.
+// 1875 azimuth steps (120,000 rays) with the whole circle kept; one more is a real KITTI raw pair. Beside them: the
+// label-free stream over the two real KITTI drives, and a network pipeline on the real 360° Argoverse 2 sweeps, each
+// as before and as now in the same run.
 //
 //   build/benchmarks/refine_bench --benchmark_counters_tabular=true
 
@@ -16,9 +18,11 @@
 #include <random>
 
 #include "sceneflow/data/transforms.hpp"
+#include "sceneflow/infer/pipeline.hpp"
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/infer/stream.hpp"
 #include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/sim/dataset.hpp"
 
@@ -112,27 +116,35 @@ void BM_RigidClustersKittiRaw(benchmark::State& state) {
 }
 BENCHMARK(BM_RigidClustersKittiRaw)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The streamed label-free pipeline over the whole real KITTI raw drive 0005 (154 sweeps, 122k points each, read
-// into memory first): RANSAC ground, odometry with deskewing, clusters at the fast settings and
-// --cluster-static-score 0.08, as `infer DRIVE --format sweeps --ego-motion odometry` runs it. One iteration is one
-// pass over the drive; the counters give the median and 90th percentile of the time from a sweep's push to its
-// pair's flow. arg 0: threads; arg 1: 0 one stage after another and each pair clustering both of its frames (the
-// implementation before StreamOptions::concurrent), 1 concurrent (the default). The same flows either way
-// (LabelFreeStreamModes tests).
+// The streamed label-free pipeline over a whole real KITTI raw drive (arg 2: 0 drive 0005, 154 sweeps; 1 the
+// 22-sweep drive), read into memory first: RANSAC ground, odometry with deskewing, clusters at the fast settings and
+// --cluster-static-score 0.08, as `infer DRIVE --format sweeps --deskew on --ego-motion odometry` runs it. One
+// iteration is one pass over the drive; the counters give the median and 90th percentile of the time from a
+// sweep's push to its pair's flow. arg 0: threads; arg 1: 0 one stage after another and each pair clustering both
+// of its frames (the implementation before StreamOptions::concurrent), 1 concurrent (the default). The same flows
+// either way (LabelFreeStreamModes tests).
+std::vector<core::Points> read_drive(const char* name) {
+  std::vector<core::Points> out;
+  const std::filesystem::path dir = std::filesystem::path(SCENEFLOW_REALDATA_DIR) / name;
+  for (int k = 0;; ++k) {
+    char file[32];
+    std::snprintf(file, sizeof file, "%010d.bin.zst", k);
+    if (!std::filesystem::exists(dir / file)) break;
+    out.push_back(io::read_cloud((dir / file).string()).xyz);
+  }
+  return out;
+}
+
+const std::vector<core::Points>& drive_sweeps(int drive) {
+  static const std::vector<core::Points> d0005 = read_drive("kitti-raw-2011_09_26_drive_0005");
+  static const std::vector<core::Points> d22 = read_drive("kitti-raw-22-sweeps");
+  return drive == 0 ? d0005 : d22;
+}
+
 void BM_StreamKittiRaw(benchmark::State& state) {
-  static const std::vector<core::Points> sweeps = [] {
-    std::vector<core::Points> out;
-    const std::filesystem::path dir = std::filesystem::path(SCENEFLOW_REALDATA_DIR) / "kitti-raw-2011_09_26_drive_0005";
-    for (int k = 0;; ++k) {
-      char name[32];
-      std::snprintf(name, sizeof name, "%010d.bin.zst", k);
-      if (!std::filesystem::exists(dir / name)) break;
-      out.push_back(io::read_cloud((dir / name).string()).xyz);
-    }
-    return out;
-  }();
+  const std::vector<core::Points>& sweeps = drive_sweeps(static_cast<int>(state.range(2)));
   if (sweeps.size() < 2) {
-    state.SkipWithError("no real sweeps: ../shared/realdata/kitti-raw-2011_09_26_drive_0005 is absent");
+    state.SkipWithError("no real sweeps: the KITTI raw drives of ../shared/realdata are absent");
     return;
   }
   at::set_num_threads(static_cast<int>(state.range(0)));
@@ -160,7 +172,54 @@ void BM_StreamKittiRaw(benchmark::State& state) {
   state.counters["p90_ms"] = latency[latency.size() * 9 / 10];
   state.counters["pairs/s"] = benchmark::Counter(static_cast<double>(latency.size()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_StreamKittiRaw)->ArgsProduct({{1, 2}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StreamKittiRaw)
+    ->ArgsProduct({{1, 2}, {0, 1}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// A network pipeline on a full 360° sweep: the two consecutive real Argoverse 2 sweeps of ../shared/realdata/av2-sweeps
+// (88k points each), p8 (models/flownet3d-kitti-residual-label-free.pt) on 1024-point patches under voxel ICP, its
+// gate at 0.5, then the clusters at --cluster-max-points 1000 --cluster-static-score 0.08, as infer::Pipeline runs
+// it. arg 0: threads; arg 1: the network everywhere (0, before) or only where the ego motion leaves a cluster
+// unexplained (1, --network-scope unexplained).
+void BM_NetworkPipelineAv2Sweeps(benchmark::State& state) {
+  const std::filesystem::path dir = std::filesystem::path(SCENEFLOW_REALDATA_DIR) / "av2-sweeps";
+  if (!std::filesystem::exists(dir / "sweep1.npy")) {
+    state.SkipWithError("no real sweeps: ../shared/realdata/av2-sweeps is absent");
+    return;
+  }
+  static const core::FramePair pair = [&] {
+    core::FramePair p;
+    p.pos1 = io::read_cloud((dir / "sweep0.npy").string()).xyz;
+    p.pos2 = io::read_cloud((dir / "sweep1.npy").string()).xyz;
+    return p;
+  }();
+  static nn::FlowNet3D model = nn::load_model(std::string(SCENEFLOW_MODELS_DIR) + "/flownet3d-kitti-residual-label-free.pt");
+  at::set_num_threads(static_cast<int>(state.range(0)));
+  infer::PipelineOptions o;
+  o.inference.protocol = infer::Protocol::kPatches;
+  o.inference.num_points = 1024;
+  o.inference.gate_threshold = 0.5;
+  o.inference.ground = ransac_ground();
+  o.inference.ego.source = registration::EgoMotion::kIcp;
+  o.inference.ego.icp.voxel_size = 0.3;
+  o.refine.method = infer::Refinement::kClusters;
+  o.refine.clusters.max_registered_points = 1000;
+  o.refine.clusters.static_score = 0.08;
+  o.network_scope = state.range(1) == 1 ? infer::NetworkScope::kUnexplained : infer::NetworkScope::kEverywhere;
+  const infer::Pipeline pipeline(o, &model);
+  benchmark::DoNotOptimize(pipeline.run(pair).flow.data());  // the first forward passes set up their kernels
+  std::int64_t from_network = 0;
+  for (auto _ : state) {
+    const infer::FlowPrediction p = pipeline.run(pair);
+    from_network = std::count(p.from_network.begin(), p.from_network.end(), std::uint8_t{1});
+    benchmark::DoNotOptimize(p.flow.data());
+  }
+  set_counters(state, pair);
+  state.counters["network_points"] = static_cast<double>(from_network);
+}
+BENCHMARK(BM_NetworkPipelineAv2Sweeps)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The pipeline's stages one by one on the same pair, each from the previous stage's output computed once outside
 // the timed loop: where a pair's time goes.

@@ -163,6 +163,9 @@ class FlowEstimate:
     def ego_fit(self) -> Optional[dict[str, Any]]: ...
     @property
     def ground(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def from_network(self) -> npt.NDArray[np.bool_]:
+        """True where the network gave the flow itself (all False without a model)."""
 
 def estimate_flow(
     pc1: Union[Points, Pair],
@@ -185,6 +188,7 @@ def estimate_flow(
     max_range: float = 0.0,
     fov: float = 360.0,
     gate_threshold: float = 0.0,
+    network_scope: Literal["everywhere", "unexplained"] = "everywhere",
     passes: int = 1,
     features: Literal["none", "color"] = "none",
     device: str = "cpu",

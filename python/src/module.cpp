@@ -197,6 +197,12 @@ struct FlowEstimate {
   infer::FlowPrediction prediction;
 };
 
+py::array_t<bool> bool_array(const std::vector<std::uint8_t>& mask) {
+  py::array_t<bool> a(static_cast<py::ssize_t>(mask.size()));
+  std::transform(mask.begin(), mask.end(), a.mutable_data(), [](std::uint8_t v) { return v != 0; });
+  return a;
+}
+
 Pair make_pair(const py::object& pos1, const py::object& pos2, const py::object& flow, const py::object& ego_motion,
                const py::object& dt, const py::object& labels, const py::object& labels2) {
   Pair p;
@@ -690,12 +696,13 @@ PYBIND11_MODULE(_sceneflow, m) {
       .def_property_readonly("ego_fit", [](const FlowEstimate& e) -> py::object {
         return e.prediction.ego_fit ? py::object(fit_to_dict(*e.prediction.ego_fit)) : py::none();
       })
-      .def_property_readonly("ground", [](const FlowEstimate& e) {
-        const std::vector<std::uint8_t>& g = e.prediction.ground;
-        py::array_t<bool> a(static_cast<py::ssize_t>(g.size()));
-        std::transform(g.begin(), g.end(), a.mutable_data(), [](std::uint8_t v) { return v != 0; });
-        return a;
-      }, "per point of frame t: True where the ground removal took it");
+      .def_property_readonly("ground", [](const FlowEstimate& e) { return bool_array(e.prediction.ground); },
+                             "per point of frame t: True where the ground removal took it")
+      .def_property_readonly("from_network", [](const FlowEstimate& e) {
+        return bool_array(e.prediction.from_network.empty()
+                              ? std::vector<std::uint8_t>(e.prediction.ground.size(), 0)
+                              : e.prediction.from_network);
+      }, "per point of frame t: True where the network gave the flow itself (all False without a model)");
 
   m.def("estimate_flow", &estimate, py::arg("pc1"), py::arg("pc2") = py::none(), py::arg("model") = py::none(),
         py::arg("dt") = py::none(),

@@ -85,6 +85,28 @@ TEST(Pipeline, TheNetworkRunsOnlyWhereTheEgoMotionLeavesAClusterUnexplained) {
   EXPECT_LT((car.rowwise() - Eigen::RowVector3f(1.5f, 0.f, 0.f)).rowwise().norm().mean(), 0.1);
 }
 
+// The whole against its stages run one by one: the rigid ego flow refined without a network, the network's flow
+// refined with one.
+TEST(Pipeline, RunsItsStagesInTurn) {
+  nn::FlowNet3D model(test::small_options());
+  test::randomize_batch_norm(model, 4);
+  model->eval();
+  const Street s = street();
+  PipelineOptions o = scoped_options();
+  o.network_scope = NetworkScope::kEverywhere;
+  o.refine.clusters.max_registered_points = 300;
+  const FlowPrediction rigid_whole = Pipeline(o).run(s.pair);
+  FlowPrediction rigid_stages = predict_rigid(s.pair, o.inference.ground, o.inference.ego);
+  refine_prediction(s.pair, rigid_stages, o.inference.ground, o.refine);
+  EXPECT_EQ((rigid_whole.flow - rigid_stages.flow).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(rigid_whole.ground, rigid_stages.ground);
+  const FlowPrediction network_whole = Pipeline(o, &model).run(s.pair);
+  FlowPrediction network_stages = predict_flow(model, s.pair, o.inference);
+  refine_prediction(s.pair, network_stages, o.inference.ground, o.refine);
+  EXPECT_EQ((network_whole.flow - network_stages.flow).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(network_whole.from_network, network_stages.from_network);
+}
+
 TEST(Pipeline, TheUnexplainedScopeRefusesAPipelineWithoutItsParts) {
   nn::FlowNet3D model(test::small_options());
   EXPECT_NO_THROW(Pipeline(scoped_options(), &model));

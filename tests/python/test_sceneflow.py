@@ -74,6 +74,16 @@ def test_estimate_flow_with_a_model_gives_the_clis_flow(pair_file, tmp_path):
     cli("infer", "-m", model, pair_file, *flags(options), "-o", str(out))
     got = sceneflow.estimate_flow(sceneflow.read_pair(pair_file), model=sceneflow.Model(model), **options).flow
     assert np.abs(got - np.load(out)).max() <= 1e-6
+    # The network only where the ego motion leaves a cluster unexplained: the CLI's flow, and fewer network points.
+    options.update({"refine": "clusters", "cluster_max_points": 1000, "cluster_static_score": 0.08,
+                    "network_scope": "unexplained"})
+    cli("infer", "-m", model, pair_file, *flags(options), "-o", str(out))
+    scoped = sceneflow.estimate_flow(sceneflow.read_pair(pair_file), model=sceneflow.Model(model), **options)
+    assert np.abs(scoped.flow - np.load(out)).max() <= 1e-6
+    assert 0 < scoped.from_network.sum() < 0.5 * len(scoped.flow)
+    with pytest.raises(sceneflow.ConfigError, match="network_scope"):
+        sceneflow.estimate_flow(sceneflow.read_pair(pair_file), model=sceneflow.Model(model),
+                                **dict(options, cluster_static_score=0.0))
 
 
 def test_arrays_and_an_explicit_ego_motion(pair_file):
