@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <random>
 
@@ -22,6 +23,8 @@
 #include "sceneflow/infer/refine.hpp"
 #include "sceneflow/infer/stream.hpp"
 #include "sceneflow/io/cloud_file.hpp"
+#include "sceneflow/io/poses.hpp"
+#include "sceneflow/nn/allocator.hpp"
 #include "sceneflow/nn/model_file.hpp"
 #include "sceneflow/registration/clusters.hpp"
 #include "sceneflow/sim/dataset.hpp"
@@ -29,6 +32,9 @@
 namespace {
 
 using namespace sceneflow;
+
+// The allocator as the tool configures it at its start, before any model is made.
+const bool allocator_configured = nn::configure_allocator();
 
 const core::FramePair& sweep_pair() {
   static const core::FramePair pair = [] {
@@ -178,6 +184,74 @@ BENCHMARK(BM_StreamKittiRaw)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The stream's stages one by one on real sweeps of drive 0005: the odometry's map built from sweeps 0–59, then
+// sweep 60 and the pair 59 → 60. arg 0, the stage: 0 ground (RANSAC, one sweep); 1 the odometry's registration of
+// the sweep onto the map (Odometry::locate, deskewed, the map's kd-tree built beforehand); 2 that kd-tree
+// (Odometry::index_map's work); 3 clustering one sweep's non-ground points (registration::cluster_frame); 4 the
+// clusters step of the pair given both sweeps' clusters and frame 2's kd-tree, as the stream runs it. arg 1: threads.
+struct StreamStageInputs {
+  std::optional<registration::Odometry> odometry;
+  core::Points sweep;
+  core::Points pos1, pos2;  // non-ground points of sweeps 59 and 60
+  registration::RigidMotion ego;
+  registration::FrameClusters clusters1, clusters2;
+  std::optional<registration::PointIndex> index2;
+  registration::ClusterRefinementOptions clusters;
+};
+
+StreamStageInputs* stream_stage_inputs() {
+  static const std::unique_ptr<StreamStageInputs> in = []() -> std::unique_ptr<StreamStageInputs> {
+    const std::vector<core::Points>& sweeps = drive_sweeps(0);
+    if (sweeps.size() < 61) return nullptr;
+    auto s = std::make_unique<StreamStageInputs>();
+    registration::OdometryOptions o;
+    o.deskew = true;
+    s->odometry.emplace(o);
+    for (int k = 0; k < 60; ++k) s->odometry->register_sweep(sweeps[static_cast<std::size_t>(k)]);
+    s->sweep = sweeps[60];
+    const Eigen::Matrix4d before = s->odometry->poses().back();
+    const Eigen::Matrix4d after = s->odometry->locate(s->sweep).step.pose;
+    s->ego = registration::RigidMotion::from_matrix(io::relative_motion(before, after));
+    s->pos1 = core::select_rows(sweeps[59], data::non_ground(sweeps[59], ransac_ground()));
+    s->pos2 = core::select_rows(s->sweep, data::non_ground(s->sweep, ransac_ground()));
+    s->clusters.max_registered_points = 1000;
+    s->clusters.static_score = 0.08;
+    s->clusters1 = registration::cluster_frame(s->pos1, s->clusters);
+    s->clusters2 = registration::cluster_frame(s->pos2, s->clusters);
+    s->index2.emplace(s->pos2);
+    return s;
+  }();
+  return in.get();
+}
+
+void BM_StreamStageKittiRaw(benchmark::State& state) {
+  StreamStageInputs* in = stream_stage_inputs();  // locate() builds the map's kd-tree once, then reuses it
+  if (in == nullptr) {
+    state.SkipWithError("no real sweeps: ../shared/realdata/kitti-raw-2011_09_26_drive_0005 is absent");
+    return;
+  }
+  at::set_num_threads(static_cast<int>(state.range(1)));
+  const core::Points ego_flow = registration::ego_flow(in->pos1, in->ego);
+  registration::ClusterFrames frames;
+  frames.clusters1 = &in->clusters1;
+  frames.clusters2 = &in->clusters2;
+  frames.index2 = &*in->index2;
+  for (auto _ : state) {
+    switch (state.range(0)) {
+      case 0: benchmark::DoNotOptimize(data::non_ground(in->sweep, ransac_ground()).data()); break;
+      case 1: benchmark::DoNotOptimize(in->odometry->locate(in->sweep).step.pose.data()); break;
+      case 2: benchmark::DoNotOptimize(registration::PointIndex(in->odometry->map_points()).size()); break;
+      case 3: benchmark::DoNotOptimize(registration::cluster_frame(in->pos2, in->clusters).labels.data()); break;
+      default:
+        benchmark::DoNotOptimize(registration::refine_flow_by_clusters(in->pos1, ego_flow, in->pos2, in->clusters,
+                                                                       nullptr, &in->ego, nullptr, &frames)
+                                     .data());
+    }
+  }
+  state.counters["points"] = static_cast<double>(in->sweep.rows());
+}
+BENCHMARK(BM_StreamStageKittiRaw)->ArgsProduct({{0, 1, 2, 3, 4}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // A network pipeline on a full 360° sweep: the two consecutive real Argoverse 2 sweeps of ../shared/realdata/av2-sweeps
 // (88k points each), p8 (models/flownet3d-kitti-residual-label-free.pt) on 1024-point patches under voxel ICP, its
 // gate at 0.5, then the clusters at --cluster-max-points 1000 --cluster-static-score 0.08, as infer::Pipeline runs
@@ -196,7 +270,7 @@ void BM_NetworkPipelineAv2Sweeps(benchmark::State& state) {
     return p;
   }();
   static nn::FlowNet3D model = nn::load_model(std::string(SCENEFLOW_MODELS_DIR) + "/flownet3d-kitti-residual-label-free.pt");
-  at::set_num_threads(static_cast<int>(state.range(0)));
+  nn::configure_threads(static_cast<int>(state.range(0)));  // as the tool sets them
   infer::PipelineOptions o;
   o.inference.protocol = infer::Protocol::kPatches;
   o.inference.num_points = 1024;
