@@ -1,5 +1,7 @@
 #include "sceneflow/infer/stream.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <exception>
 
@@ -82,13 +84,13 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   last_step_ = odometry_.accept(std::move(located));
   current.points = std::move(sweep);
   current.pose = last_step_.pose;
+  // The map's kd-tree for the next sweep is built beside this pair's refinement, which does not touch the odometry
+  // (on one thread, or one stage after another, the next locate() builds it).
+  if (options_.concurrent && omp_get_max_threads() > 1) map_indexer_ = std::thread([this] { odometry_.index_map(); });
   if (!pairs) {
     previous_ = std::move(current);
-    if (options_.concurrent) map_indexer_ = std::thread([this] { odometry_.index_map(); });
     return std::nullopt;
   }
-  // The map's kd-tree for the next sweep is built beside this pair's refinement, which does not touch the odometry.
-  if (options_.concurrent) map_indexer_ = std::thread([this] { odometry_.index_map(); });
   StreamPair out;
   out.pair.pos1 = std::move(previous_->points);  // replaced by the current sweep below
   out.pair.pos2 = current.points;
