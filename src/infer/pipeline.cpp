@@ -1,6 +1,5 @@
 #include "sceneflow/infer/pipeline.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -62,9 +61,7 @@ FlowPrediction Pipeline::run_where_unexplained(const core::FramePair& pair) cons
     input.wanted[k] = explained[static_cast<std::size_t>(input.domain1[k])] ? 0 : 1;
   }
   FlowPrediction p = predict_flow(*model_, pair, input, options_.inference);
-  const bool ascending = std::is_sorted(input.keep1.begin(), input.keep1.end()) &&
-                         std::adjacent_find(input.keep1.begin(), input.keep1.end()) == input.keep1.end();
-  refine_prediction(pair, p, options_.inference.ground, options_.refine, ascending ? &frames : nullptr);
+  refine_prediction(pair, p, options_.inference.ground, options_.refine, &frames);
   return p;
 }
 

@@ -2,7 +2,6 @@
 
 #include <omp.h>
 
-#include <algorithm>
 #include <exception>
 
 #include "sceneflow/core/error.hpp"
@@ -10,17 +9,6 @@
 #include "sceneflow/registration/ego_motion.hpp"
 
 namespace sceneflow::infer {
-
-namespace {
-
-// The rows refine_prediction refines in a frame whose ground is everything but `non_ground`: ascending, once each.
-data::Indices refined_rows(data::Indices rows) {
-  if (!std::is_sorted(rows.begin(), rows.end())) std::sort(rows.begin(), rows.end());
-  rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-  return rows;
-}
-
-}  // namespace
 
 LabelFreeStream::LabelFreeStream(StreamOptions options) : options_(std::move(options)), odometry_(options_.odometry) {
   if (options_.ground.method == data::GroundRemoval::kLabels) {
@@ -52,7 +40,7 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   const auto own_stages = [&] {
     current.non_ground = data::non_ground(sweep, options_.ground);
     if (current.non_ground.empty() || !clusters) return;
-    current.non_ground = refined_rows(std::move(current.non_ground));
+    // The rows the clusters step refines (non_ground's indices are ascending, as refine_prediction's are).
     core::Points points = core::select_rows(sweep, current.non_ground);
     current.clusters = registration::cluster_frame(points, options_.refine.clusters);
     if (pairs) index2.emplace(std::move(points));

@@ -290,6 +290,37 @@ void check_frame(const FrameClusters* given, const core::Points& points, const C
   }
 }
 
+// What refine_flow_by_clusters and explained_by_motion start from: frame 1's rows by cluster and frame 2's
+// kd-tree, each taken from `given` where it is there (checked to be of these frames) or made here.
+struct Frames {
+  std::vector<std::vector<std::int64_t>> members;  // frame-1 rows of cluster 0, 1, ... (largest first)
+  std::optional<PointIndex> own_index;
+  const PointIndex* given_index = nullptr;
+  const PointIndex& target() const { return given_index ? *given_index : *own_index; }
+};
+
+void check_index(const ClusterFrames& given, const core::Points& pos2) {
+  if (given.index2 && given.index2->size() != pos2.rows()) {
+    throw core::Error("cluster refinement: the given frame-2 index is not of frame 2's points");
+  }
+}
+
+// Only for non-empty frames (after the checks above).
+Frames frames_of(const core::Points& pos1, const core::Points& pos2, const ClusterRefinementOptions& options,
+                 const ClusterFrames& given) {
+  Frames f;
+  const FrameClusters own1 = given.clusters1 ? FrameClusters{} : cluster_frame(pos1, options);
+  const std::vector<std::int32_t>& labels = given.clusters1 ? given.clusters1->labels : own1.labels;
+  const std::int32_t count = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
+  f.members.resize(static_cast<std::size_t>(count));
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] >= 0) f.members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
+  }
+  f.given_index = given.index2;
+  if (!given.index2) f.own_index.emplace(pos2);
+  return f;
+}
+
 }  // namespace
 
 core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Points& flow, const core::Points& pos2,
@@ -303,25 +334,16 @@ core::Points refine_flow_by_clusters(const core::Points& pos1, const core::Point
   const ClusterFrames given = frames ? *frames : ClusterFrames{};
   check_frame(given.clusters1, pos1, options, "frame 1");
   check_frame(given.clusters2, pos2, options, "frame 2");
-  if (given.index2 && given.index2->size() != pos2.rows()) {
-    throw core::Error("cluster refinement: the given frame-2 index is not of frame 2's points");
-  }
+  check_index(given, pos2);
   ClusterRefinementStats local;
   core::Points refined = flow;
   if (pos1.rows() == 0 || pos2.rows() == 0) {
     if (stats) *stats = local;
     return refined;
   }
-  const FrameClusters own1 = given.clusters1 ? FrameClusters{} : cluster_frame(pos1, options);
-  const std::vector<std::int32_t>& labels = given.clusters1 ? given.clusters1->labels : own1.labels;
-  const std::int32_t count = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
-  std::vector<std::vector<std::int64_t>> members(static_cast<std::size_t>(count));
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] >= 0) members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
-  }
-  std::optional<PointIndex> own_index;  // built in place: the tree refers to the index's own copy of the points
-  if (!given.index2) own_index.emplace(pos2);
-  const PointIndex& target = given.index2 ? *given.index2 : *own_index;
+  const Frames prepared = frames_of(pos1, pos2, options, given);
+  const std::vector<std::vector<std::int64_t>>& members = prepared.members;
+  const PointIndex& target = prepared.target();
   std::vector<ClusterSummary> clusters2;
   if (options.max_hypotheses > 0 && options.search_radius > 0) {
     clusters2 = summarise_clusters(pos2, given.clusters2 ? given.clusters2->labels : cluster_frame(pos2, options).labels);
@@ -483,21 +505,12 @@ std::vector<std::uint8_t> explained_by_motion(const core::Points& pos1, const co
   }
   const ClusterFrames given = frames ? *frames : ClusterFrames{};
   check_frame(given.clusters1, pos1, options, "frame 1");
-  if (given.index2 && given.index2->size() != pos2.rows()) {
-    throw core::Error("cluster refinement: the given frame-2 index is not of frame 2's points");
-  }
+  check_index(given, pos2);
   std::vector<std::uint8_t> explained(static_cast<std::size_t>(pos1.rows()), 0);
   if (pos1.rows() == 0 || pos2.rows() == 0) return explained;
-  const FrameClusters own1 = given.clusters1 ? FrameClusters{} : cluster_frame(pos1, options);
-  const std::vector<std::int32_t>& labels = given.clusters1 ? given.clusters1->labels : own1.labels;
-  std::optional<PointIndex> own_index;
-  if (!given.index2) own_index.emplace(pos2);
-  const PointIndex& target = given.index2 ? *given.index2 : *own_index;
-  const std::int32_t count = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
-  std::vector<std::vector<std::int64_t>> members(static_cast<std::size_t>(count));
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] >= 0) members[static_cast<std::size_t>(labels[i])].push_back(static_cast<std::int64_t>(i));
-  }
+  const Frames prepared = frames_of(pos1, pos2, options, given);
+  const std::vector<std::vector<std::int64_t>>& members = prepared.members;
+  const PointIndex& target = prepared.target();
   // The tests of refine_cluster that come before any use of the flow, on the same subset.
   const auto clusters = static_cast<std::int64_t>(members.size());
 #pragma omp parallel for schedule(dynamic, 4)

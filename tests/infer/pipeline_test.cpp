@@ -49,6 +49,13 @@ Street street() {
   return s;
 }
 
+nn::FlowNet3D random_model(std::uint64_t seed) {
+  nn::FlowNet3D model(test::small_options());
+  test::randomize_batch_norm(model, seed);
+  model->eval();
+  return model;
+}
+
 PipelineOptions scoped_options() {
   PipelineOptions o;
   o.inference.protocol = Protocol::kPatches;
@@ -61,9 +68,7 @@ PipelineOptions scoped_options() {
 }
 
 TEST(Pipeline, TheNetworkRunsOnlyWhereTheEgoMotionLeavesAClusterUnexplained) {
-  nn::FlowNet3D model(test::small_options());
-  test::randomize_batch_norm(model, 3);
-  model->eval();
+  nn::FlowNet3D model = random_model(3);
   const Street s = street();
   PipelineOptions everywhere_options = scoped_options();
   everywhere_options.network_scope = NetworkScope::kEverywhere;
@@ -88,9 +93,7 @@ TEST(Pipeline, TheNetworkRunsOnlyWhereTheEgoMotionLeavesAClusterUnexplained) {
 // The whole against its stages run one by one: the rigid ego flow refined without a network, the network's flow
 // refined with one.
 TEST(Pipeline, RunsItsStagesInTurn) {
-  nn::FlowNet3D model(test::small_options());
-  test::randomize_batch_norm(model, 4);
-  model->eval();
+  nn::FlowNet3D model = random_model(4);
   const Street s = street();
   PipelineOptions o = scoped_options();
   o.network_scope = NetworkScope::kEverywhere;

@@ -318,6 +318,7 @@ TEST(ClusterRefinement, LeavesClustersTheEstimateCallsStillOrTooWideToMoveWithTh
 struct CarAndPole {
   core::Points pos1 = core::Points(1800, 3), pos2 = core::Points(1800, 3);
   core::Points truth_car;  ///< [1500,3] the car's flow
+  core::Points zero = core::Points::Zero(1800, 3);  ///< the flow estimate of the tests: none
   CarAndPole() {
     const Eigen::Vector3f car_lo(-2.f, -1.f, 0.2f), car_hi(2.f, 1.f, 1.6f);
     const Eigen::Vector3f pole_lo(-0.2f, 5.f, 0.f), pole_hi(0.2f, 5.4f, 3.f);
@@ -333,8 +334,7 @@ TEST(ClusterRefinement, FindsAnObjectMovingBeyondIcpsReachFromTheFrameTwoCluster
   // From zero flow ICP's 1 m correspondence limit sees only a sliver of the car; the centroid of the frame-2
   // cluster gives ICP a start near the answer.
   const CarAndPole scene;
-  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car;
-  const core::Points zero = core::Points::Zero(1800, 3);
+  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car, &zero = scene.zero;
   const RigidMotion ego;
 
   ClusterRefinementOptions options;
@@ -380,8 +380,7 @@ TEST(ClusterRefinement, LeavesClustersTheEgoMotionExplainsUnsearched) {
   // few centimetres apart). With static_score the pole keeps the ego motion without a search, and the car is still
   // found; at 0 every cluster is searched, as before.
   const CarAndPole scene;
-  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car;
-  const core::Points zero = core::Points::Zero(1800, 3);
+  const core::Points &pos1 = scene.pos1, &pos2 = scene.pos2, &truth_car = scene.truth_car, &zero = scene.zero;
   const RigidMotion ego;
 
   ClusterRefinementOptions options;

@@ -99,7 +99,7 @@ struct GroundRemovalOptions {
   RansacOptions ransac;
 };
 
-/// Indices of the non-ground points of one cloud. kLabels needs `ground_labels`
+/// Indices of the non-ground points of one cloud, ascending and each once. kLabels needs `ground_labels`
 /// (one per point, non-zero = ground); throws core::Error when it is missing
 /// or of the wrong length.
 Indices non_ground(const Points& points, const GroundRemovalOptions& options,
