@@ -2,6 +2,7 @@ add_library(sceneflow_core
   error.cpp
   json_config.cpp
   machine.cpp
+  parallel.cpp
   point_cloud.cpp
   version.cpp
 )

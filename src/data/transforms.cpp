@@ -200,12 +200,26 @@ Indices nearest_indices(const Points& points, const Eigen::Vector3f& centre, std
     for (std::int64_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = i % size;
     return out;
   }
-  std::vector<std::pair<float, std::int64_t>> d(static_cast<std::size_t>(size));
+  std::vector<float> d(static_cast<std::size_t>(size));
   for (std::int64_t i = 0; i < size; ++i) {
-    d[static_cast<std::size_t>(i)] = {(points.row(i).transpose() - centre).squaredNorm(), i};
+    d[static_cast<std::size_t>(i)] = (points.row(i).transpose() - centre).squaredNorm();
   }
-  std::nth_element(d.begin(), d.begin() + n, d.end());
-  for (std::int64_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = d[static_cast<std::size_t>(i)].second;
+  // The n-th smallest distance; the points below it, then those at it by lower index, are the n nearest.
+  std::vector<float> sorted = d;
+  std::nth_element(sorted.begin(), sorted.begin() + (n - 1), sorted.end());
+  const float nth = sorted[static_cast<std::size_t>(n - 1)];
+  out.clear();
+  Indices at_nth;
+  for (std::int64_t i = 0; i < size; ++i) {
+    const float di = d[static_cast<std::size_t>(i)];
+    if (di < nth) {
+      out.push_back(i);
+    } else if (di == nth) {
+      at_nth.push_back(i);
+    }
+  }
+  at_nth.resize(static_cast<std::size_t>(n) - out.size());
+  out.insert(out.end(), at_nth.begin(), at_nth.end());
   std::sort(out.begin(), out.end());
   return out;
 }

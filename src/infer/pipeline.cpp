@@ -1,6 +1,7 @@
 #include "sceneflow/infer/pipeline.hpp"
 
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include "sceneflow/core/error.hpp"
@@ -47,18 +48,26 @@ Pipeline::Pipeline(PipelineOptions options, nn::FlowNet3D* model) : options_(std
 FlowPrediction Pipeline::run_where_unexplained(const core::FramePair& pair) const {
   NetworkInput input = network_input(pair, options_.inference);
   const registration::ClusterRefinementOptions& clusters = options_.refine.clusters;
-  // The frames as the clusters step sees them: the non-ground points (the rows it refines, ascending), uncompensated.
+  // The frames as the clusters step sees them: the non-ground points (the rows it refines, ascending), uncompensated;
+  // frame 2's kd-tree is the one ICP registered onto, where it did.
   const core::Points points1 = core::select_rows(pair.pos1, input.keep1);
   const registration::FrameClusters clusters1 = registration::cluster_frame(points1, clusters);
-  const registration::PointIndex index2(core::select_rows(pair.pos2, input.keep2));
+  const std::shared_ptr<const registration::PointIndex> index2 =
+      input.index2 ? input.index2
+                   : std::make_shared<const registration::PointIndex>(core::select_rows(pair.pos2, input.keep2));
   registration::ClusterFrames frames;
   frames.clusters1 = &clusters1;
-  frames.index2 = &index2;
+  frames.index2 = index2.get();
   const std::vector<std::uint8_t> explained =
-      registration::explained_by_motion(points1, index2.points(), *input.ego, clusters, &frames);
+      registration::explained_by_motion(points1, index2->points(), *input.ego, clusters, &frames);
+  // The unexplained clusters want the network; a point in no cluster takes its flow where a patch for those holds
+  // it, and otherwise the ego flow.
   input.wanted.resize(input.domain1.size());
   for (std::size_t k = 0; k < input.domain1.size(); ++k) {
-    input.wanted[k] = explained[static_cast<std::size_t>(input.domain1[k])] ? 0 : 1;
+    const auto row = static_cast<std::size_t>(input.domain1[k]);
+    input.wanted[k] = explained[row]                 ? NetworkInput::kNotWanted
+                      : clusters1.labels[row] < 0 ? NetworkInput::kWantedIfCovered
+                                                  : NetworkInput::kWanted;
   }
   FlowPrediction p = predict_flow(*model_, pair, input, options_.inference);
   refine_prediction(pair, p, options_.inference.ground, options_.refine, &frames);

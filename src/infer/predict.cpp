@@ -10,6 +10,7 @@
 #include <random>
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/core/parallel.hpp"
 #include "sceneflow/nn/motion_gate.hpp"
 #include "sceneflow/ops/point_ops.hpp"
 
@@ -135,16 +136,22 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
   const std::int64_t n = options.num_points;
   const std::int64_t n1 = pos1.rows();
   // Without a mask, 2·N1/N seeds by farthest-point sampling cover the frame about twice. With one, seeds are
-  // taken among the wanted points not yet in a patch, each the farthest from the seeds so far, until every wanted
-  // point is in one: a few patches cover a few moving objects, wherever they are.
+  // taken among the kWanted points not yet in a patch, each the farthest from the seeds so far, until every one
+  // is in a patch: a few patches cover a few moving objects, wherever they are. kWantedIfCovered points seed none,
+  // and keep the network's flow where a patch holds them.
   const std::vector<std::uint8_t>* wanted = frames.wanted;
-  const auto is_wanted = [wanted](std::int64_t i) { return !wanted || (*wanted)[static_cast<std::size_t>(i)] != 0; };
+  const auto is_needed = [wanted](std::int64_t i) {
+    return !wanted || (*wanted)[static_cast<std::size_t>(i)] == NetworkInput::kWanted;
+  };
+  const auto is_wanted = [wanted](std::int64_t i) {
+    return !wanted || (*wanted)[static_cast<std::size_t>(i)] != NetworkInput::kNotWanted;
+  };
   Indices seed_index;
   std::vector<Indices> seed_patch1;  // each seed's frame-1 patch, where the covering found it already
   if (wanted) {
     Indices rows;
     for (std::int64_t i = 0; i < n1; ++i) {
-      if (is_wanted(i)) rows.push_back(i);
+      if (is_needed(i)) rows.push_back(i);
     }
     if (rows.empty()) return;
     std::vector<std::uint8_t> covered(static_cast<std::size_t>(n1), 0);
@@ -215,7 +222,11 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
   }
   Indices done, missing;
   for (std::int64_t i = 0; i < n1; ++i) {
-    if (is_wanted(i)) (predicted[static_cast<std::size_t>(i)] ? done : missing).push_back(i);
+    if (predicted[static_cast<std::size_t>(i)]) {
+      done.push_back(i);
+    } else if (is_needed(i)) {
+      missing.push_back(i);
+    }
   }
   if (missing.empty() || done.empty()) return;
   const core::Points known = core::select_rows(pos1, done);
@@ -318,14 +329,19 @@ NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& 
   if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
   if (options.num_points <= 0) throw core::ConfigError("num_points", "must be positive");
   NetworkInput in;
-  in.keep1 = data::non_ground(pair.pos1, options.ground, data::ground_labels(pair.labels));
-  in.keep2 = data::non_ground(pair.pos2, options.ground, data::ground_labels(pair.labels2));
+  core::run_both([&] { in.keep1 = data::non_ground(pair.pos1, options.ground, data::ground_labels(pair.labels)); },
+                 [&] { in.keep2 = data::non_ground(pair.pos2, options.ground, data::ground_labels(pair.labels2)); });
   if (in.keep1.empty() || in.keep2.empty()) throw core::Error("inference: no points left after ground removal");
   const core::Points all1 = core::select_rows(pair.pos1, in.keep1);
   core::Points all2 = core::select_rows(pair.pos2, in.keep2);
+  if (options.ego.source == registration::EgoMotion::kIcp) {
+    in.index2 = std::make_shared<const registration::PointIndex>(all2);
+  }
   if (options.ego.source != registration::EgoMotion::kNone) {
     // Registered on every non-ground point, whatever range the network covers.
-    const registration::EgoMotionEstimate estimate = registration::estimate_ego_motion_fit(pair, all1, all2, options.ego);
+    const registration::EgoMotionEstimate estimate =
+        in.index2 ? registration::estimate_ego_motion_fit(pair, all1, *in.index2, options.ego)
+                  : registration::estimate_ego_motion_fit(pair, all1, all2, options.ego);
     in.ego = estimate.motion;
     in.ego_fit = estimate.fit;
     all2 = in.ego->inverse().apply(all2);
@@ -414,7 +430,7 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   {
     std::vector<std::uint8_t> in_network(static_cast<std::size_t>(n1), 0);
     for (std::size_t i = 0; i < domain1.size(); ++i) {
-      if (!partial || input.wanted[i]) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])])] = 1;
+      if (!partial || input.wanted[i] == NetworkInput::kWanted || predicted[i]) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])])] = 1;
     }
     for (std::int64_t i = 0; i < n1; ++i) {
       if (!in_network[static_cast<std::size_t>(i)]) rest.push_back(i);

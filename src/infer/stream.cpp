@@ -2,9 +2,8 @@
 
 #include <omp.h>
 
-#include <exception>
-
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/core/parallel.hpp"
 #include "sceneflow/io/poses.hpp"
 #include "sceneflow/registration/ego_motion.hpp"
 
@@ -36,7 +35,6 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
   Sweep current;
   std::optional<registration::PointIndex> index2;
   registration::Odometry::Located located;
-  std::exception_ptr failure;
   const auto own_stages = [&] {
     current.non_ground = data::non_ground(sweep, options_.ground);
     if (current.non_ground.empty() || !clusters) return;
@@ -46,27 +44,12 @@ std::optional<StreamPair> LabelFreeStream::push(core::Points sweep) {
     if (pairs) index2.emplace(std::move(points));
   };
   const auto registration = [&] { located = odometry_.locate(sweep); };
-  const auto guarded = [&](const auto& stage) {
-    try {
-      stage();
-    } catch (...) {
-#pragma omp critical(sceneflow_stream_failure)
-      if (!failure) failure = std::current_exception();
-    }
-  };
   if (options_.concurrent) {
-#pragma omp parallel sections
-    {
-#pragma omp section
-      guarded(own_stages);
-#pragma omp section
-      guarded(registration);
-    }
+    core::run_both(own_stages, registration);
   } else {
-    guarded(own_stages);
-    if (!failure && !current.non_ground.empty()) guarded(registration);
+    own_stages();
+    if (!current.non_ground.empty()) registration();
   }
-  if (failure) std::rethrow_exception(failure);
   if (current.non_ground.empty()) throw core::Error("inference: no points left after ground removal");
   // Added only once the sweep is known to be usable, so that a bad sweep leaves the odometry as it was.
   last_step_ = odometry_.accept(std::move(located));

@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "sceneflow/core/error.hpp"
+#include "voxel_key.hpp"
 #include "sceneflow/registration/point_index.hpp"
 #include "sceneflow/registration/subsample.hpp"
 
@@ -19,17 +20,8 @@ namespace sceneflow::registration {
 namespace {
 
 // A cubic cell of the clustering grid, as integer coordinates.
-struct CellKey {
-  std::int64_t x, y, z;
-  bool operator==(const CellKey& o) const { return x == o.x && y == o.y && z == o.z; }
-  bool operator<(const CellKey& o) const { return std::tie(x, y, z) < std::tie(o.x, o.y, o.z); }
-};
-
-struct CellKeyHash {
-  std::size_t operator()(const CellKey& k) const {
-    return static_cast<std::size_t>(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
-  }
-};
+using CellKey = detail::VoxelKey;
+using CellKeyHash = detail::VoxelHash;
 
 }  // namespace
 

@@ -27,19 +27,21 @@ RigidMotion estimate_ego_motion(const core::FramePair& pair, const core::Points&
 
 namespace {
 
-EgoMotionEstimate register_pair(const core::Points& pos1, const core::Points& pos2, const EgoMotionOptions& options) {
+EgoMotionEstimate register_pair(const core::Points& pos1, const PointIndex& target, const EgoMotionOptions& options) {
   EgoMotionEstimate estimate;
-  if (pos1.rows() == 0 || pos2.rows() == 0) return estimate;
-  const PointIndex target(pos2);
+  if (pos1.rows() == 0 || target.size() == 0) return estimate;
+  const core::Points& pos2 = target.points();
   const core::Points source =
       options.icp.voxel_size > 0 ? voxel_centroids(pos1, options.icp.voxel_size) : pos1;
-  estimate.motion = icp_rigid_motion(source, target, options.icp, RigidMotion());
-  estimate.fit = registration_fit(source, target, estimate.motion, options.fit);
+  // ICP's normals of the target, for its fit and for a second start.
+  SurfaceNormals normals(target, options.icp.normal_neighbours);
+  estimate.motion = icp_rigid_motion(source, target, options.icp, RigidMotion(), &normals);
+  estimate.fit = registration_fit(source, target, estimate.motion, options.fit, &normals);
   if (options.search.radius <= 0 || !is_poor(*estimate.fit, options.fit)) return estimate;
   RigidMotion start;
   start.translation = search_translation(pos1, pos2, options.search).translation;
-  const RigidMotion found = icp_rigid_motion(source, target, options.icp, start);
-  const RegistrationFit fit = registration_fit(source, target, found, options.fit);
+  const RigidMotion found = icp_rigid_motion(source, target, options.icp, start, &normals);
+  const RegistrationFit fit = registration_fit(source, target, found, options.fit, &normals);
   if (fit.inlier_share > estimate.fit->inlier_share) {
     estimate.motion = found;
     estimate.fit = fit;
@@ -50,20 +52,30 @@ EgoMotionEstimate register_pair(const core::Points& pos1, const core::Points& po
 
 }  // namespace
 
+namespace {
+
+// The ego motion without ICP (kNone, kPoses).
+EgoMotionEstimate unregistered(const core::FramePair& pair, const EgoMotionOptions& options) {
+  if (options.source != EgoMotion::kPoses) return {};
+  if (!pair.ego_motion) {
+    throw core::Error("the pair carries no sensor poses (ego_motion), which ego motion 'poses' needs; use 'icp'");
+  }
+  return {RigidMotion::from_matrix(*pair.ego_motion), std::nullopt, false};
+}
+
+}  // namespace
+
 EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
                                           const core::Points& pos2, const EgoMotionOptions& options) {
-  switch (options.source) {
-    case EgoMotion::kNone:
-      return {};
-    case EgoMotion::kIcp:
-      return register_pair(pos1, pos2, options);
-    case EgoMotion::kPoses:
-      if (!pair.ego_motion) {
-        throw core::Error("the pair carries no sensor poses (ego_motion), which ego motion 'poses' needs; use 'icp'");
-      }
-      return {RigidMotion::from_matrix(*pair.ego_motion), std::nullopt, false};
-  }
-  return {};
+  if (options.source != EgoMotion::kIcp) return unregistered(pair, options);
+  if (pos1.rows() == 0 || pos2.rows() == 0) return {};
+  return register_pair(pos1, PointIndex(pos2), options);
+}
+
+EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
+                                          const PointIndex& target, const EgoMotionOptions& options) {
+  if (options.source != EgoMotion::kIcp) return unregistered(pair, options);
+  return register_pair(pos1, target, options);
 }
 
 core::FramePair compensate(const core::FramePair& pair, const RigidMotion& ego) {

@@ -4,13 +4,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <array>
-#include <map>
+#include <unordered_map>
 #include <cmath>
 #include <optional>
 #include <vector>
 
 #include "sceneflow/core/error.hpp"
+#include "voxel_key.hpp"
 
 namespace sceneflow::registration {
 
@@ -26,60 +26,6 @@ std::string to_string(IcpMetric metric) {
 
 namespace {
 
-// Surface normals of target points, fitted on first use and kept (ICP matches the same points again and
-// again; most of a sweep is never matched).
-class TargetNormals {
- public:
-  TargetNormals(const PointIndex& tree, int neighbours)
-      : tree_(tree),
-        neighbours_(std::max(3, neighbours)),
-        state_(static_cast<std::size_t>(tree.size()), kUnknown),
-        normals_(static_cast<std::size_t>(tree.size())) {}
-
-  // Fits the normals of the target points `indices` not fitted yet, in parallel: the first Gauss-Newton step meets
-  // most of them at once.
-  void prepare(const std::vector<std::int64_t>& indices) {
-    std::vector<std::int64_t> todo;
-    for (const std::int64_t i : indices) {
-      auto& s = state_[static_cast<std::size_t>(i)];
-      if (s == kUnknown) {
-        s = kPending;
-        todo.push_back(i);
-      }
-    }
-    const auto n = static_cast<std::int64_t>(todo.size());
-#pragma omp parallel if (n > 512)
-    {
-      std::vector<std::int64_t> scratch;
-#pragma omp for schedule(static)
-      for (std::int64_t k = 0; k < n; ++k) {
-        const auto i = static_cast<std::size_t>(todo[static_cast<std::size_t>(k)]);
-        state_[i] = fit_surface_normal(tree_, static_cast<std::int64_t>(i), neighbours_, scratch, normals_[i])
-                        ? kSurface
-                        : kNoSurface;
-      }
-    }
-  }
-
-  // The unit normal at target point i, or nullptr where its neighbourhood is not a surface.
-  const Eigen::Vector3d* at(std::int64_t i) {
-    const auto k = static_cast<std::size_t>(i);
-    if (state_[k] == kUnknown) {
-      state_[k] = fit_surface_normal(tree_, i, neighbours_, found_, normals_[k]) ? kSurface : kNoSurface;
-    }
-    return state_[k] == kSurface ? &normals_[k] : nullptr;
-  }
-
- private:
-  enum State : unsigned char { kUnknown, kPending, kSurface, kNoSurface };
-
-  const PointIndex& tree_;
-  int neighbours_;
-  std::vector<State> state_;
-  std::vector<Eigen::Vector3d> normals_;
-  std::vector<std::int64_t> found_;
-};
-
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -89,7 +35,7 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 // One Gauss-Newton step of point-to-plane ICP (point-to-point for pairs without a normal), linearised at the
 // moved source points: the update (ΔR, Δt) with ΔR·p + Δt ≈ q, applied after `motion`.
 RigidMotion plane_step(const core::Points& moved, const core::Points& target, const std::vector<std::int64_t>& source,
-                       const std::vector<std::int64_t>& matched, TargetNormals& normals, const RigidMotion& motion,
+                       const std::vector<std::int64_t>& matched, SurfaceNormals& normals, const RigidMotion& motion,
                        double sigma) {
   const double s2 = sigma * sigma;
   // Geman-McClure weights (iteratively reweighted least squares): 1 at r = 0, 1/4 at r = σ.
@@ -138,11 +84,12 @@ RigidMotion plane_step(const core::Points& moved, const core::Points& target, co
 }  // namespace
 
 core::Points voxel_centroids(const core::Points& points, double size) {
-  std::map<std::array<std::int64_t, 3>, std::int64_t> slot;
+  std::unordered_map<detail::VoxelKey, std::int64_t, detail::VoxelHash> slot;
+  slot.reserve(static_cast<std::size_t>(points.rows()));
   std::vector<Eigen::Vector3d> sums;
   std::vector<std::int64_t> counts;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    const std::array<std::int64_t, 3> key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
+    const detail::VoxelKey key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
                                              static_cast<std::int64_t>(std::floor(points(i, 1) / size)),
                                              static_cast<std::int64_t>(std::floor(points(i, 2) / size))};
     const auto [it, added] = slot.emplace(key, static_cast<std::int64_t>(sums.size()));
@@ -168,14 +115,19 @@ RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& tar
 }
 
 RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree, const IcpOptions& o,
-                             const RigidMotion& initial) {
+                             const RigidMotion& initial, SurfaceNormals* surface_normals) {
   RigidMotion motion = initial;
   if (source.rows() == 0 || tree.size() == 0) return motion;
   const core::Points& target = tree.points();
   // Only point-to-plane needs normals: the cluster refinement runs point-to-point ICP hundreds of times
   // against one large target, and must not allocate target-sized arrays each time.
-  std::optional<TargetNormals> normals;
-  if (o.metric == IcpMetric::kPointToPlane) normals.emplace(tree, o.normal_neighbours);
+  std::optional<SurfaceNormals> own;
+  SurfaceNormals* normals = nullptr;
+  if (o.metric == IcpMetric::kPointToPlane) {
+    const bool shared = surface_normals != nullptr && &surface_normals->index() == &tree &&
+                        surface_normals->neighbours() == std::max(3, o.normal_neighbours);
+    normals = shared ? surface_normals : &own.emplace(tree, o.normal_neighbours);
+  }
   double limit = o.initial_distance;
   if (o.metric == IcpMetric::kPointToPlane) {
     // Point-to-plane has a narrow basin: a pair on a wall along the motion fits whatever the motion along it,
@@ -186,7 +138,8 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
     limit = o.final_distance;
   }
   std::vector<std::int64_t> matched_source, matched_target;
-  std::vector<std::int64_t> nearest(static_cast<std::size_t>(source.rows()));
+  // Each source point's match of the last iteration (-1: none): the nearest point now is at most as far as it.
+  std::vector<std::int64_t> nearest(static_cast<std::size_t>(source.rows()), -1);
   for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
     const core::Points moved = motion.apply(source);
     matched_source.clear();
@@ -198,8 +151,17 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
 #pragma omp parallel for schedule(static) if (rows > 2048)
     for (Eigen::Index i = 0; i < rows; ++i) {
       const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
-      const PointIndex::Neighbour n = tree.nearest(query);
-      nearest[static_cast<std::size_t>(i)] = n.index >= 0 && static_cast<double>(n.dist2) <= limit2 ? n.index : -1;
+      std::int64_t& match = nearest[static_cast<std::size_t>(i)];
+      // The search is bounded by the limit and by the distance to the last match, so it visits only the
+      // subtrees near the point; the point it finds is the nearest one, as an unbounded search would find.
+      double within = limit2;
+      if (match >= 0) {
+        const double last = (moved.row(i) - target.row(match)).squaredNorm();
+        within = std::min(within, last * (1 + 1e-5) + 1e-12);  // the slack covers the search's own rounding
+      }
+      PointIndex::Neighbour n = tree.nearest(query, within);
+      if (n.index < 0 && within < limit2) n = tree.nearest(query, limit2);  // rounding left the last match out
+      match = n.index;
     }
     for (Eigen::Index i = 0; i < rows; ++i) {
       if (nearest[static_cast<std::size_t>(i)] < 0) continue;

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "sceneflow/core/error.hpp"
+#include "voxel_key.hpp"
 #include "sceneflow/registration/icp.hpp"
 #include "sceneflow/registration/point_index.hpp"
 
@@ -16,17 +17,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-struct VoxelKey {
-  std::int64_t x, y, z;
-  bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-
-struct VoxelHash {
-  std::size_t operator()(const VoxelKey& k) const {
-    // The spatial hash of Teschner et al. (2003), as KISS-ICP uses.
-    return static_cast<std::size_t>((k.x * 73856093) ^ (k.y * 19349669) ^ (k.z * 83492791));
-  }
-};
+using detail::VoxelHash;
+using detail::VoxelKey;
 
 VoxelKey key_of(const Eigen::Vector3d& p, double size) {
   return {static_cast<std::int64_t>(std::floor(p.x() / size)), static_cast<std::int64_t>(std::floor(p.y() / size)),

@@ -2,6 +2,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <nanoflann.hpp>
 
 namespace sceneflow::registration {
@@ -19,6 +21,33 @@ struct CloudAdaptor {
   bool kdtree_get_bbox(Box&) const {
     return false;
   }
+};
+
+// A nanoflann result set for the nearest point within a bound: the bound is its worst distance from the start,
+// so nanoflann never enters a subtree beyond it. nanoflann visits a candidate only if it is strictly below
+// worstDist(), and its subtree bounds may round up by a few ulps, so the bound is reported with a little slack; the
+// caller applies the exact bound to what is found. Among candidates at one distance the first visited stays, as
+// in nanoflann's own KNNResultSet, so the point found is nearest(query)'s.
+class NearestWithin {
+ public:
+  explicit NearestWithin(float bound2)
+      : worst_(bound2 + bound2 * (16 * std::numeric_limits<float>::epsilon()) + std::numeric_limits<float>::min()) {}
+  bool full() const { return true; }
+  std::size_t size() const { return index_ >= 0 ? 1 : 0; }
+  float worstDist() const { return worst_; }
+  bool addPoint(float dist2, std::uint32_t index) {
+    if (dist2 < worst_) {
+      worst_ = dist2;
+      index_ = index;
+    }
+    return true;
+  }
+  std::int64_t index() const { return index_; }
+  float dist2() const { return worst_; }
+
+ private:
+  float worst_;
+  std::int64_t index_ = -1;
 };
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor,
@@ -55,6 +84,21 @@ PointIndex::Neighbour PointIndex::nearest(const float query[3]) const {
   return n;
 }
 
+PointIndex::Neighbour PointIndex::nearest(const float query[3], double max_dist2) const {
+  Neighbour n;
+  if (!tree_ || !(max_dist2 >= 0)) return n;
+  // The least float at or above the bound, so that no distance within it is cut off by rounding.
+  float bound = static_cast<float>(max_dist2);
+  if (static_cast<double>(bound) < max_dist2) bound = std::nextafter(bound, std::numeric_limits<float>::infinity());
+  NearestWithin found(bound);
+  tree_->index.findNeighbors(found, query, nanoflann::SearchParams());
+  if (found.index() >= 0 && static_cast<double>(found.dist2()) <= max_dist2) {
+    n.index = found.index();
+    n.dist2 = found.dist2();
+  }
+  return n;
+}
+
 void PointIndex::nearest(const float query[3], int k, std::vector<std::int64_t>& out) const {
   out.clear();
   if (!tree_ || k <= 0) return;
@@ -73,6 +117,43 @@ void PointIndex::within(const float query[3], float radius, std::vector<std::int
   tree_->index.radiusSearch(query, radius * radius, matches, params);
   out.reserve(matches.size());
   for (const auto& m : matches) out.push_back(m.first);
+}
+
+SurfaceNormals::SurfaceNormals(const PointIndex& index, int neighbours)
+    : index_(index),
+      neighbours_(std::max(3, neighbours)),
+      state_(static_cast<std::size_t>(index.size()), kUnknown),
+      normals_(static_cast<std::size_t>(index.size())) {}
+
+void SurfaceNormals::prepare(const std::vector<std::int64_t>& indices) {
+  std::vector<std::int64_t> todo;
+  for (const std::int64_t i : indices) {
+    auto& s = state_[static_cast<std::size_t>(i)];
+    if (s == kUnknown) {
+      s = kPending;
+      todo.push_back(i);
+    }
+  }
+  const auto n = static_cast<std::int64_t>(todo.size());
+#pragma omp parallel if (n > 512)
+  {
+    std::vector<std::int64_t> scratch;
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(todo[static_cast<std::size_t>(k)]);
+      state_[i] = fit_surface_normal(index_, static_cast<std::int64_t>(i), neighbours_, scratch, normals_[i])
+                      ? kSurface
+                      : kNoSurface;
+    }
+  }
+}
+
+const Eigen::Vector3d* SurfaceNormals::at(std::int64_t i) {
+  const auto k = static_cast<std::size_t>(i);
+  if (state_[k] == kUnknown) {
+    state_[k] = fit_surface_normal(index_, i, neighbours_, found_, normals_[k]) ? kSurface : kNoSurface;
+  }
+  return state_[k] == kSurface ? &normals_[k] : nullptr;
 }
 
 bool fit_surface_normal(const PointIndex& index, std::int64_t i, int neighbours, std::vector<std::int64_t>& scratch,

@@ -4,6 +4,7 @@
 /// consecutive index windows.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -124,10 +125,19 @@ struct NetworkInput {
   std::optional<core::Points> color1, color2;
   std::optional<registration::RigidMotion> ego;  ///< with compensation
   std::optional<registration::RegistrationFit> ego_fit;  ///< its fit, where it was registered
-  /// [domain1.size()] 1 where the network is to give the flow, 0 where it need not (e.g. clusters the ego motion
-  /// explains, which the refinement gives the ego motion whatever their flow); empty: every domain point. Patches
-  /// are then seeded on the wanted points only, and the others get the ego flow, as points outside the domain do.
-  /// Needs the patch protocol and an ego motion.
+  /// The kd-tree ICP registered onto: over the keep2 rows of pair.pos2 as recorded (not compensated), in keep2's
+  /// order, kept for the stages after the network that query the same points (the clusters); null without ICP.
+  std::shared_ptr<const registration::PointIndex> index2;
+  /// What `wanted` asks of the network at a point.
+  enum Want : std::uint8_t {
+    kNotWanted = 0,         ///< nothing (e.g. a cluster the ego motion explains: the refinement gives it the ego
+                            ///< motion whatever its flow): the ego flow, as outside the domain
+    kWanted = 1,            ///< its flow: patches are seeded until every such point is in one
+    kWantedIfCovered = 2,   ///< the network's flow where a patch seeded for the kWanted points holds it, else the
+                            ///< ego flow (e.g. a point in no cluster: alone, it is not worth a patch of its own)
+  };
+  /// [domain1.size()] a Want per domain point; empty: every domain point kWanted, patches or not. A mask needs the
+  /// patch protocol and an ego motion.
   std::vector<std::uint8_t> wanted;
 };
 

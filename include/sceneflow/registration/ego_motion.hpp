@@ -60,6 +60,11 @@ RigidMotion estimate_ego_motion(const core::FramePair& pair, const core::Points&
 EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
                                           const core::Points& pos2, const EgoMotionOptions& options);
 
+/// The same onto `target`, an index over pos2 that the caller keeps for later stages (the clusters query the same
+/// frame-2 points), instead of one built and dropped here.
+EgoMotionEstimate estimate_ego_motion_fit(const core::FramePair& pair, const core::Points& pos1,
+                                          const PointIndex& target, const EgoMotionOptions& options);
+
 /// The pair with frame 2 mapped into frame 1 by T⁻¹ and its flow (if any) replaced by the residual; labels,
 /// colours and dt are kept, and ego_motion becomes the identity (what is left to compensate).
 core::FramePair compensate(const core::FramePair& pair, const RigidMotion& ego);

@@ -39,8 +39,10 @@ struct FitQualityOptions {
 };
 
 /// The fit of `motion` taking `source` [N,3] onto the indexed target. All zeros for an empty source or target.
+/// The target's normals come from `normals` where it is given for this index and options.normal_neighbours (e.g.
+/// the ones ICP fitted on its way to `motion`), else from a cache of its own.
 RegistrationFit registration_fit(const core::Points& source, const PointIndex& target, const RigidMotion& motion,
-                                 const FitQualityOptions& options = {});
+                                 const FitQualityOptions& options = {}, SurfaceNormals* normals = nullptr);
 
 /// Whether `fit` is poor under the thresholds of `options`; `why` (if given) gets a short reason ("12 % inliers").
 bool is_poor(const RegistrationFit& fit, const FitQualityOptions& options = {}, std::string* why = nullptr);

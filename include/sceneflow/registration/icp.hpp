@@ -62,8 +62,10 @@ core::Points voxel_centroids(const core::Points& points, double size);
 RigidMotion icp_rigid_motion(const core::Points& source, const core::Points& target, const IcpOptions& options = {});
 
 /// The same from `initial` instead of the identity, against an index of the target built once (the cluster
-/// refinement registers many small sources into one frame).
+/// refinement registers many small sources into one frame). Point-to-plane fits its normals into `normals` where
+/// it is given for this very index and options.normal_neighbours (else into a cache of its own), so that a caller
+/// who measures the fit afterwards (registration_fit) finds them fitted.
 RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& target, const IcpOptions& options,
-                             const RigidMotion& initial);
+                             const RigidMotion& initial, SurfaceNormals* normals = nullptr);
 
 }  // namespace sceneflow::registration

@@ -28,6 +28,11 @@ class PointIndex {
   };
   Neighbour nearest(const float query[3]) const;
 
+  /// nearest(query) where its squared distance is at most `max_dist2`, else index -1: the same point, found
+  /// sooner, for the search never enters a subtree beyond the bound (ICP's correspondence limit, or the distance to
+  /// last iteration's match, which the nearest point cannot exceed).
+  Neighbour nearest(const float query[3], double max_dist2) const;
+
   /// The indices of the (up to) k nearest indexed points of `query`, nearest first.
   void nearest(const float query[3], int k, std::vector<std::int64_t>& out) const;
 
@@ -38,6 +43,33 @@ class PointIndex {
   struct Tree;
   core::Points points_;
   std::unique_ptr<Tree> tree_;
+};
+
+/// Surface normals of an index's points (fit_surface_normal), fitted on first use and kept: ICP matches the same
+/// target points again and again, most of a sweep is never matched, and the fit quality asks for the same ones
+/// once more. Holds a reference to the index, which must outlive it.
+class SurfaceNormals {
+ public:
+  SurfaceNormals(const PointIndex& index, int neighbours);
+
+  const PointIndex& index() const { return index_; }
+  int neighbours() const { return neighbours_; }
+
+  /// Fits the normals of `indices` not fitted yet, in parallel.
+  void prepare(const std::vector<std::int64_t>& indices);
+
+  /// The unit normal at indexed point i, fitting it first where needed (one thread at a time), or nullptr where
+  /// its neighbourhood is not a surface.
+  const Eigen::Vector3d* at(std::int64_t i);
+
+ private:
+  enum State : unsigned char { kUnknown, kPending, kSurface, kNoSurface };
+
+  const PointIndex& index_;
+  int neighbours_;
+  std::vector<State> state_;
+  std::vector<Eigen::Vector3d> normals_;
+  std::vector<std::int64_t> found_;
 };
 
 /// The unit surface normal at indexed point i: the direction of least spread of its `neighbours` nearest
