@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "sceneflow/core/error.hpp"
+#include "sceneflow/core/parallel.hpp"
 #include "sceneflow/infer/deskew.hpp"
 
 namespace sceneflow::infer {
@@ -46,15 +47,19 @@ Pipeline::Pipeline(PipelineOptions options, nn::FlowNet3D* model) : options_(std
 }
 
 FlowPrediction Pipeline::run_where_unexplained(const core::FramePair& pair) const {
-  NetworkInput input = network_input(pair, options_.inference);
   const registration::ClusterRefinementOptions& clusters = options_.refine.clusters;
-  // The frames as the clusters step sees them: the non-ground points (the rows it refines, ascending), uncompensated;
-  // frame 2's kd-tree is the one ICP registered onto, where it did.
-  const core::Points points1 = core::select_rows(pair.pos1, input.keep1);
-  const registration::FrameClusters clusters1 = registration::cluster_frame(points1, clusters);
-  const std::shared_ptr<const registration::PointIndex> index2 =
-      input.index2 ? input.index2
-                   : std::make_shared<const registration::PointIndex>(core::select_rows(pair.pos2, input.keep2));
+  // The frames as the clusters step sees them: the non-ground points (the rows it refines, ascending), uncompensated.
+  // Frame 1's clusters are made beside frame 2's kd-tree, which ICP then registers onto.
+  NetworkFrames given = network_frames(pair, options_.inference);
+  const core::Points points1 = core::select_rows(pair.pos1, given.keep1);
+  registration::FrameClusters clusters1;
+  core::run_both([&] { clusters1 = registration::cluster_frame(points1, clusters); },
+                 [&] {
+                   given.index2 =
+                       std::make_shared<const registration::PointIndex>(core::select_rows(pair.pos2, given.keep2));
+                 });
+  const std::shared_ptr<const registration::PointIndex> index2 = given.index2;
+  NetworkInput input = network_input(pair, options_.inference, std::move(given));
   registration::ClusterFrames frames;
   frames.clusters1 = &clusters1;
   frames.index2 = index2.get();

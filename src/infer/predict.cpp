@@ -8,9 +8,11 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <unordered_map>
 
 #include "sceneflow/core/error.hpp"
 #include "sceneflow/core/parallel.hpp"
+#include "sceneflow/core/voxel_key.hpp"
 #include "sceneflow/nn/motion_gate.hpp"
 #include "sceneflow/ops/point_ops.hpp"
 
@@ -128,6 +130,11 @@ Indices in_domain(const core::Points& points, const InferenceOptions& options) {
   return out;
 }
 
+// How far (m) from a wanted point that a patch holds another wanted point may be and take its flow by
+// interpolation, seeding no patch of its own (below the clusters' 1.25 m linkage). Chosen on the validation sets
+// (kitti-like seed 12, KITTI drive 0005 sweeps 110-119), where it changes no score but saves a patch in twenty.
+constexpr double kPatchReach = 1.0;
+
 // The patch protocol (Protocol::kPatches).
 void predict_patches(nn::FlowNet3D& model, const Frames& frames, const InferenceOptions& options, core::Points& flow,
                      std::vector<std::uint8_t>& predicted) {
@@ -137,8 +144,8 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
   const std::int64_t n1 = pos1.rows();
   // Without a mask, 2·N1/N seeds by farthest-point sampling cover the frame about twice. With one, seeds are
   // taken among the kWanted points not yet in a patch, each the farthest from the seeds so far, until every one
-  // is in a patch: a few patches cover a few moving objects, wherever they are. kWantedIfCovered points seed none,
-  // and keep the network's flow where a patch holds them.
+  // is in a patch or within kPatchReach of a wanted point in one: a few patches cover a few moving objects,
+  // wherever they are. kWantedIfCovered points seed none, and keep the network's flow where a patch holds them.
   const std::vector<std::uint8_t>* wanted = frames.wanted;
   const auto is_needed = [wanted](std::int64_t i) {
     return !wanted || (*wanted)[static_cast<std::size_t>(i)] == NetworkInput::kWanted;
@@ -157,11 +164,42 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
     std::vector<std::uint8_t> covered(static_cast<std::size_t>(n1), 0);
     std::vector<float> gap(rows.size(), std::numeric_limits<float>::infinity());
     std::size_t next = 0;  // the first wanted point starts, as farthest-point sampling's first index does
+    // A wanted point within kPatchReach of a wanted point in a patch is not worth a patch of its own: the flow
+    // of the points nearest it is interpolated to it below. The needed rows no patch holds, by cell of that side.
+    const auto cell_of = [&pos1](std::int64_t i) {
+      return core::VoxelKey{static_cast<std::int64_t>(std::floor(pos1(i, 0) / kPatchReach)),
+                            static_cast<std::int64_t>(std::floor(pos1(i, 1) / kPatchReach)),
+                            static_cast<std::int64_t>(std::floor(pos1(i, 2) / kPatchReach))};
+    };
+    std::unordered_map<core::VoxelKey, Indices, core::VoxelHash> open_rows;
+    for (std::int64_t i : rows) open_rows[cell_of(i)].push_back(i);
+    const auto r2 = static_cast<float>(kPatchReach * kPatchReach);
+    // Marks the open rows within reach of the patch's point p reached (2), and drops them and those in a patch.
+    const auto reach_from = [&](std::int64_t p) {
+      const core::VoxelKey c = cell_of(p);
+      const auto done = [&](std::int64_t q) {
+        auto& state = covered[static_cast<std::size_t>(q)];
+        if (state == 0 && (pos1.row(q) - pos1.row(p)).squaredNorm() <= r2) state = 2;
+        return state != 0;
+      };
+      for (std::int64_t dx = -1; dx <= 1; ++dx) {
+        for (std::int64_t dy = -1; dy <= 1; ++dy) {
+          for (std::int64_t dz = -1; dz <= 1; ++dz) {
+            const auto it = open_rows.find({c.x + dx, c.y + dy, c.z + dz});
+            if (it == open_rows.end()) continue;
+            it->second.erase(std::remove_if(it->second.begin(), it->second.end(), done), it->second.end());
+          }
+        }
+      }
+    };
     while (true) {
       const std::int64_t seed = rows[next];
       const Eigen::Vector3f centre = pos1.row(seed).transpose();
       Indices patch = data::nearest_indices(pos1, centre, n);
       for (std::int64_t i : patch) covered[static_cast<std::size_t>(i)] = 1;
+      for (std::int64_t i : patch) {
+        if (is_wanted(i)) reach_from(i);
+      }
       seed_index.push_back(seed);
       seed_patch1.push_back(std::move(patch));
       float farthest = -1.f;
@@ -185,8 +223,12 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
   for (std::int64_t first = 0; first < seeds; first += batch) {
     const std::int64_t last = std::min(seeds, first + batch);
     const auto b = last - first;
-    std::vector<Indices> patches1, patches2;
+    std::vector<Indices> patches1(static_cast<std::size_t>(b)), patches2(static_cast<std::size_t>(b));
     at::Tensor in1 = at::empty({b, n, 3}, at::kFloat), in2 = at::empty({b, n, 3}, at::kFloat);
+    float* const data1 = in1.data_ptr<float>();
+    float* const data2 = in2.data_ptr<float>();
+    // The batch's patches are gathered side by side: each scans both frames.
+#pragma omp parallel for schedule(dynamic, 1) if (b > 1)
     for (std::int64_t k = first; k < last; ++k) {
       const Eigen::Vector3f centre = pos1.row(seed_index[static_cast<std::size_t>(k)]).transpose();
       Indices idx1 = seed_patch1.empty() ? data::nearest_indices(pos1, centre, n)
@@ -196,10 +238,10 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
       const Eigen::Vector3f offset = -data::centroid(p1);
       data::translate(p1, offset);
       data::translate(p2, offset);
-      std::copy_n(p1.data(), n * 3, in1.data_ptr<float>() + (k - first) * n * 3);
-      std::copy_n(p2.data(), n * 3, in2.data_ptr<float>() + (k - first) * n * 3);
-      patches1.push_back(std::move(idx1));
-      patches2.push_back(std::move(idx2));
+      std::copy_n(p1.data(), n * 3, data1 + (k - first) * n * 3);
+      std::copy_n(p2.data(), n * 3, data2 + (k - first) * n * 3);
+      patches1[static_cast<std::size_t>(k - first)] = std::move(idx1);
+      patches2[static_cast<std::size_t>(k - first)] = std::move(idx2);
     }
     const at::Tensor out = run_model(model, in1, in2, gather_colors(frames.color1, patches1),
                                      gather_colors(frames.color2, patches2), options);
@@ -325,17 +367,37 @@ void predict_passes(nn::FlowNet3D& model, const Frames& frames, const InferenceO
 
 }  // namespace
 
+NetworkFrames network_frames(const core::FramePair& pair, const InferenceOptions& options) {
+  if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
+  NetworkFrames frames;
+  core::run_both([&] { frames.keep1 = data::non_ground(pair.pos1, options.ground, data::ground_labels(pair.labels)); },
+                 [&] { frames.keep2 = data::non_ground(pair.pos2, options.ground, data::ground_labels(pair.labels2)); });
+  if (frames.keep1.empty() || frames.keep2.empty()) throw core::Error("inference: no points left after ground removal");
+  return frames;
+}
+
 NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options) {
+  return network_input(pair, options, network_frames(pair, options));
+}
+
+NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options, NetworkFrames frames) {
   if (pair.pos1.rows() == 0 || pair.pos2.rows() == 0) throw core::Error("inference: a frame of the pair is empty");
   if (options.num_points <= 0) throw core::ConfigError("num_points", "must be positive");
+  if (frames.keep1.empty() || frames.keep2.empty()) throw core::Error("inference: no points left after ground removal");
+  const auto within = [](const data::Indices& rows, Eigen::Index size) {
+    return std::all_of(rows.begin(), rows.end(), [size](std::int64_t r) { return r >= 0 && r < size; });
+  };
+  if (!within(frames.keep1, pair.pos1.rows()) || !within(frames.keep2, pair.pos2.rows()) ||
+      (frames.index2 && frames.index2->size() != static_cast<std::int64_t>(frames.keep2.size()))) {
+    throw core::Error("inference: the given non-ground rows or kd-tree do not match the pair");
+  }
   NetworkInput in;
-  core::run_both([&] { in.keep1 = data::non_ground(pair.pos1, options.ground, data::ground_labels(pair.labels)); },
-                 [&] { in.keep2 = data::non_ground(pair.pos2, options.ground, data::ground_labels(pair.labels2)); });
-  if (in.keep1.empty() || in.keep2.empty()) throw core::Error("inference: no points left after ground removal");
+  in.keep1 = std::move(frames.keep1);
+  in.keep2 = std::move(frames.keep2);
   const core::Points all1 = core::select_rows(pair.pos1, in.keep1);
   core::Points all2 = core::select_rows(pair.pos2, in.keep2);
   if (options.ego.source == registration::EgoMotion::kIcp) {
-    in.index2 = std::make_shared<const registration::PointIndex>(all2);
+    in.index2 = frames.index2 ? std::move(frames.index2) : std::make_shared<const registration::PointIndex>(all2);
   }
   if (options.ego.source != registration::EgoMotion::kNone) {
     // Registered on every non-ground point, whatever range the network covers.

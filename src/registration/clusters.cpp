@@ -11,7 +11,7 @@
 #include <unordered_map>
 
 #include "sceneflow/core/error.hpp"
-#include "voxel_key.hpp"
+#include "sceneflow/core/voxel_key.hpp"
 #include "sceneflow/registration/point_index.hpp"
 #include "sceneflow/registration/subsample.hpp"
 
@@ -20,8 +20,8 @@ namespace sceneflow::registration {
 namespace {
 
 // A cubic cell of the clustering grid, as integer coordinates.
-using CellKey = detail::VoxelKey;
-using CellKeyHash = detail::VoxelHash;
+using CellKey = core::VoxelKey;
+using CellKeyHash = core::VoxelHash;
 
 }  // namespace
 
@@ -134,9 +134,12 @@ namespace {
 double capped_mean_distance(const core::Points& moved, const PointIndex& target, double cap) {
   if (moved.rows() == 0) return 0.0;
   double sum = 0.0;
+  // A point farther than the cap scores the cap: the search need not go beyond it (with a margin, so that a
+  // distance just above it, which its float square root may round to the cap or below, is still found).
+  const double bound2 = cap * cap * (1 + 1e-6);
   for (Eigen::Index i = 0; i < moved.rows(); ++i) {
     const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
-    const PointIndex::Neighbour nb = target.nearest(query);
+    const PointIndex::Neighbour nb = target.nearest(query, bound2);
     sum += nb.index < 0 ? cap : std::min(cap, static_cast<double>(std::sqrt(nb.dist2)));
   }
   return sum / static_cast<double>(moved.rows());

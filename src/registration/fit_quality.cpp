@@ -23,7 +23,7 @@ RegistrationFit registration_fit(const core::Points& source, const PointIndex& t
   // any number of threads.
   std::vector<std::int64_t> match(static_cast<std::size_t>(rows), -1);
   std::vector<float> dist2(static_cast<std::size_t>(rows), 0.f);
-#pragma omp parallel for schedule(static) if (rows > 2048)
+#pragma omp parallel for schedule(dynamic, 256) if (rows > 2048)
   for (Eigen::Index i = 0; i < rows; ++i) {
     const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
     const PointIndex::Neighbour nearest = target.nearest(query, limit2);

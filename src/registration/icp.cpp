@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "sceneflow/core/error.hpp"
-#include "voxel_key.hpp"
+#include "sceneflow/core/voxel_key.hpp"
 
 namespace sceneflow::registration {
 
@@ -84,12 +84,12 @@ RigidMotion plane_step(const core::Points& moved, const core::Points& target, co
 }  // namespace
 
 core::Points voxel_centroids(const core::Points& points, double size) {
-  std::unordered_map<detail::VoxelKey, std::int64_t, detail::VoxelHash> slot;
+  std::unordered_map<core::VoxelKey, std::int64_t, core::VoxelHash> slot;
   slot.reserve(static_cast<std::size_t>(points.rows()));
   std::vector<Eigen::Vector3d> sums;
   std::vector<std::int64_t> counts;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    const detail::VoxelKey key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
+    const core::VoxelKey key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
                                              static_cast<std::int64_t>(std::floor(points(i, 1) / size)),
                                              static_cast<std::int64_t>(std::floor(points(i, 2) / size))};
     const auto [it, added] = slot.emplace(key, static_cast<std::int64_t>(sums.size()));
@@ -148,7 +148,7 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
     // The nearest-neighbour queries are most of ICP's time, and independent: in parallel over the cores (a cluster's
     // few hundred points stay on one), gathered in source order so the fit is the same on any number of threads.
     const Eigen::Index rows = moved.rows();
-#pragma omp parallel for schedule(static) if (rows > 2048)
+#pragma omp parallel for schedule(dynamic, 256) if (rows > 2048)
     for (Eigen::Index i = 0; i < rows; ++i) {
       const float query[3] = {moved(i, 0), moved(i, 1), moved(i, 2)};
       std::int64_t& match = nearest[static_cast<std::size_t>(i)];

@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "sceneflow/core/error.hpp"
-#include "voxel_key.hpp"
+#include "sceneflow/core/voxel_key.hpp"
 #include "sceneflow/registration/icp.hpp"
 #include "sceneflow/registration/point_index.hpp"
 
@@ -17,8 +17,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-using detail::VoxelHash;
-using detail::VoxelKey;
+using core::VoxelHash;
+using core::VoxelKey;
 
 VoxelKey key_of(const Eigen::Vector3d& p, double size) {
   return {static_cast<std::int64_t>(std::floor(p.x() / size)), static_cast<std::int64_t>(std::floor(p.y() / size)),

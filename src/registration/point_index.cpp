@@ -138,7 +138,7 @@ void SurfaceNormals::prepare(const std::vector<std::int64_t>& indices) {
 #pragma omp parallel if (n > 512)
   {
     std::vector<std::int64_t> scratch;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 64)
     for (std::int64_t k = 0; k < n; ++k) {
       const auto i = static_cast<std::size_t>(todo[static_cast<std::size_t>(k)]);
       state_[i] = fit_surface_normal(index_, static_cast<std::int64_t>(i), neighbours_, scratch, normals_[i])

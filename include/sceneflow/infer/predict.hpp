@@ -144,6 +144,21 @@ struct NetworkInput {
 /// The input of predict_flow (ground removal, ego motion, domain, centring). Throws as predict_flow does.
 NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options);
 
+/// What network_input computes first, where a caller has it already: the non-ground rows of both frames, and for
+/// the ICP ego motion a kd-tree over frame 2's (null: built there), e.g. built beside other work on the frames.
+struct NetworkFrames {
+  data::Indices keep1, keep2;
+  std::shared_ptr<const registration::PointIndex> index2;  ///< over pair.pos2's keep2 rows, in that order
+};
+
+/// The non-ground rows of both frames under options.ground (both at once), without the kd-tree. Throws
+/// core::Error for an empty frame, or one left empty.
+NetworkFrames network_frames(const core::FramePair& pair, const InferenceOptions& options);
+
+/// network_input from `frames`. Throws core::Error where they do not fit the pair (rows out of range, a kd-tree
+/// of another size), otherwise as network_input does.
+NetworkInput network_input(const core::FramePair& pair, const InferenceOptions& options, NetworkFrames frames);
+
 /// predict_flow on an input already prepared by network_input(pair, options): e.g. to run several networks, or
 /// one fine-tuned on the pair, without registering the frames again.
 FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, const NetworkInput& input,

@@ -1,12 +1,12 @@
 #pragma once
-// The integer cell of a point on a grid of cubic voxels, and its hash: the voxel maps of the odometry, the voxel
-// downsampling of ICP and the clustering grid share them.
+/// The integer cell of a point on a grid of cubic voxels, and its hash: the voxel maps of the odometry, the voxel
+/// downsampling of ICP, the clustering grid and the patch covering share them.
 
 #include <cstdint>
 #include <cstddef>
 #include <tuple>
 
-namespace sceneflow::registration::detail {
+namespace sceneflow::core {
 
 struct VoxelKey {
   std::int64_t x, y, z;
@@ -21,4 +21,4 @@ struct VoxelHash {
   }
 };
 
-}  // namespace sceneflow::registration::detail
+}  // namespace sceneflow::core
