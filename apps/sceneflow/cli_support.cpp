@@ -109,8 +109,8 @@ void add_network_scope_option(CLI::App* cmd, std::string& scope) {
   cmd->add_option("--network-scope", scope,
                   "Where the network runs: everywhere (every point of its domain) or unexplained (only the clusters "
                   "the ego motion does not explain, by --cluster-static-score or --cluster-max-extent, which "
-                  "--refine clusters would give the ego motion whatever the network said; the others get the ego "
-                  "flow). unexplained needs --ego-motion, --protocol patches, --refine clusters and "
+                  "--refine clusters would give the ego motion whatever the network said; the others, and the points "
+                  "in no cluster that no patch holds, get the ego flow). unexplained needs --ego-motion, --protocol patches, --refine clusters and "
                   "--cluster-static-score")
       ->check(CLI::IsMember({"everywhere", "unexplained"}))
       ->capture_default_str();

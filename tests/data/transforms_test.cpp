@@ -243,5 +243,24 @@ TEST(NearestIndices, AreTheNClosestPointsInIndexOrder) {
   EXPECT_TRUE(nearest_indices(Points(0, 3), centre, 0).empty());
 }
 
+TEST(NearestIndices, BreakTiesByTheLowerIndex) {
+  // Points on a grid of integer coordinates: many share a distance, and the n-th nearest falls among such ties.
+  Points p(343, 3);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    p.row(i) << static_cast<float>(i % 7) - 3.f, static_cast<float>(i / 7 % 7) - 3.f, static_cast<float>(i / 49) - 3.f;
+  }
+  const Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  for (const std::int64_t n : {1, 5, 7, 20, 33, 100, 342}) {
+    Indices all(343);
+    std::iota(all.begin(), all.end(), 0);
+    std::stable_sort(all.begin(), all.end(), [&](std::int64_t a, std::int64_t b) {
+      return (p.row(a).transpose() - centre).squaredNorm() < (p.row(b).transpose() - centre).squaredNorm();
+    });
+    Indices expected(all.begin(), all.begin() + n);
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(nearest_indices(p, centre, n), expected) << "n = " << n;
+  }
+}
+
 }  // namespace
 }  // namespace sceneflow::data

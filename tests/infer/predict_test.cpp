@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <memory>
 #include <random>
 #include <utility>
 
@@ -240,6 +241,81 @@ TEST(PredictFlow, AWantedMaskRunsTheNetworkThereAndGivesTheRestTheEgoFlow) {
   NetworkInput uncompensated = network_input(pair, raw);
   uncompensated.wanted.assign(uncompensated.domain1.size(), 1);
   EXPECT_THROW(predict_flow(model, pair, uncompensated, raw), core::ConfigError);
+}
+
+TEST(PredictFlow, APointWantedIfCoveredTakesTheNetworkFlowOnlyInsideAPatch) {
+  nn::FlowNet3D model = small_model();
+  core::FramePair pair = moved_pair(600, 550, 21);
+  const registration::RigidMotion ego = test::yaw_motion(0.03f, Eigen::Vector3f(0.4f, -0.1f, 0.f));
+  pair.ego_motion = ego.matrix();
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.num_points = 128;
+  options.ego.source = registration::EgoMotion::kPoses;
+  NetworkInput input = network_input(pair, options);
+  // A wanted corner (x < -2); the rest is taken where the corner's patches (128 of 600 points, about 2 m across)
+  // reach, and far from it (x > 1) no patch is seeded.
+  input.wanted.assign(input.domain1.size(), NetworkInput::kWantedIfCovered);
+  for (std::size_t k = 0; k < input.domain1.size(); ++k) {
+    if (input.uncentred1(static_cast<Eigen::Index>(k), 0) < -2.f) input.wanted[k] = NetworkInput::kWanted;
+  }
+  const FlowPrediction p = predict_flow(model, pair, input, options);
+  const core::Points ego_flow = registration::ego_flow(pair.pos1, ego);
+  std::int64_t taken = 0, far = 0;
+  for (std::size_t k = 0; k < input.domain1.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(input.keep1[static_cast<std::size_t>(input.domain1[k])]);
+    const bool network = p.from_network[static_cast<std::size_t>(i)] == 1;
+    EXPECT_EQ(p.predicted[static_cast<std::size_t>(i)], 1);
+    if (input.wanted[k] == NetworkInput::kWanted) {
+      EXPECT_TRUE(network) << "point " << i;
+    } else if (network) {
+      ++taken;
+    }
+    if (!network) EXPECT_EQ((p.flow.row(i) - ego_flow.row(i)).cwiseAbs().maxCoeff(), 0.f) << "point " << i;
+    if (input.uncentred1(static_cast<Eigen::Index>(k), 0) > 1.f) {
+      ++far;
+      EXPECT_FALSE(network) << "point " << i;
+    }
+  }
+  EXPECT_GT(taken, 20);
+  EXPECT_GT(far, 100);
+  // Nothing but points wanted if covered: no patch, the ego flow everywhere.
+  input.wanted.assign(input.domain1.size(), NetworkInput::kWantedIfCovered);
+  const FlowPrediction none = predict_flow(model, pair, input, options);
+  EXPECT_EQ((none.flow - ego_flow).cwiseAbs().maxCoeff(), 0.f);
+  EXPECT_EQ(std::count(none.from_network.begin(), none.from_network.end(), 1), 0);
+}
+
+TEST(NetworkInput, FromFramesGivenBeforehandIsTheSameAndRefusesThoseOfAnotherPair) {
+  core::FramePair pair = moved_pair(600, 550, 23);
+  mark_every_eighth_point_ground(pair);
+  InferenceOptions options;
+  options.protocol = Protocol::kPatches;
+  options.ground.method = data::GroundRemoval::kLabels;
+  options.ego.source = registration::EgoMotion::kIcp;
+  const NetworkInput plain = network_input(pair, options);
+  NetworkFrames frames = network_frames(pair, options);
+  EXPECT_EQ(frames.keep1, plain.keep1);
+  EXPECT_EQ(frames.keep2, plain.keep2);
+  frames.index2 = std::make_shared<const registration::PointIndex>(core::select_rows(pair.pos2, frames.keep2));
+  const registration::PointIndex* given = frames.index2.get();
+  const NetworkInput from = network_input(pair, options, frames);
+  EXPECT_EQ(from.index2.get(), given);  // ICP registered onto the given kd-tree, which the input keeps
+  EXPECT_EQ(from.ego->matrix(), plain.ego->matrix());
+  EXPECT_EQ(from.ego_fit->inlier_share, plain.ego_fit->inlier_share);
+  EXPECT_EQ(from.pos1, plain.pos1);
+  EXPECT_EQ(from.pos2, plain.pos2);
+  EXPECT_EQ(from.domain1, plain.domain1);
+  NetworkFrames outside = frames;
+  outside.keep1.push_back(pair.pos1.rows());
+  EXPECT_THROW(network_input(pair, options, outside), core::Error);
+  NetworkFrames other_tree = frames;
+  other_tree.index2 = std::make_shared<const registration::PointIndex>(core::Points(pair.pos2.topRows(100)));
+  EXPECT_THROW(network_input(pair, options, other_tree), core::Error);
+  NetworkFrames empty = frames;
+  empty.keep2.clear();
+  empty.index2.reset();
+  EXPECT_THROW(network_input(pair, options, empty), core::Error);
 }
 
 TEST(PredictFlow, AGateThresholdZeroesEveryPointWhoseGateIsBelowItAndKeepsTheRest) {

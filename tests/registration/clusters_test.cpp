@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -47,6 +48,36 @@ TEST(PointIndex, NearestAndWithinMatchBruteForce) {
   }
   const float origin[3] = {0.f, 0.f, 0.f};
   EXPECT_EQ(PointIndex(core::Points(0, 3)).nearest(origin).index, -1);
+}
+
+TEST(PointIndex, ABoundedSearchFindsTheNearestPointOnlyWithinTheBound) {
+  const core::Points cloud = random_cloud(2000, 6.f, 7), queries = random_cloud(300, 7.f, 8);
+  const PointIndex index(cloud);
+  std::int64_t found = 0, beyond = 0;
+  for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+    const float query[3] = {queries(q, 0), queries(q, 1), queries(q, 2)};
+    const PointIndex::Neighbour nearest = index.nearest(query);
+    for (const double bound : {0.01, 0.04, 0.1, 1.0}) {
+      const PointIndex::Neighbour within = index.nearest(query, bound);
+      if (static_cast<double>(nearest.dist2) <= bound) {
+        ++found;
+        EXPECT_EQ(within.index, nearest.index) << "query " << q << ", bound " << bound;
+        EXPECT_EQ(within.dist2, nearest.dist2);
+      } else {
+        ++beyond;
+        EXPECT_EQ(within.index, -1) << "query " << q << ", bound " << bound;
+      }
+    }
+    // The bound is inclusive, to the last bit of the squared distance.
+    const double exact = nearest.dist2;
+    EXPECT_EQ(index.nearest(query, exact).index, nearest.index);
+    EXPECT_EQ(index.nearest(query, std::nextafter(exact, 0.0)).index, -1);
+  }
+  EXPECT_GT(found, 100);
+  EXPECT_GT(beyond, 100);
+  const float origin[3] = {0.f, 0.f, 0.f};
+  EXPECT_EQ(PointIndex(core::Points(0, 3)).nearest(origin, 1.0).index, -1);
+  EXPECT_EQ(index.nearest(origin, -1.0).index, -1);
 }
 
 TEST(PointIndex, AMovedIndexStillAnswers) {

@@ -1,9 +1,11 @@
 #include "sceneflow/registration/fit_quality.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <random>
 
+#include "sceneflow/registration/icp.hpp"
 #include "street_fixture.hpp"
 
 namespace sceneflow::registration {
@@ -28,6 +30,32 @@ TEST(FitQuality, TheRightMotionPutsTheSweepOnTheOther) {
   EXPECT_GT(fit.constraint.y(), fit.constraint.x());
   EXPECT_GT(fit.constraint.x(), 0.1);
   EXPECT_NEAR(fit.constraint.sum(), 1.0, 1e-6);
+}
+
+TEST(FitQuality, IsTheSameWithIcpsNormalsOnAnyNumberOfThreads) {
+  const RigidMotion truth = moved_by(-1.f, 0.2f);
+  const core::Points source = test::street_sweep(RigidMotion(), 1);
+  const PointIndex target(test::street_sweep(truth, 2));
+  IcpOptions icp;
+  SurfaceNormals normals(target, icp.normal_neighbours);
+  const RigidMotion shared = icp_rigid_motion(source, target, icp, RigidMotion(), &normals);
+  const RigidMotion own = icp_rigid_motion(source, target, icp, RigidMotion());
+  EXPECT_EQ(shared.matrix(), own.matrix());
+  const RegistrationFit with = registration_fit(source, target, shared, {}, &normals);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const RegistrationFit alone = registration_fit(source, target, shared);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(with.inlier_share, alone.inlier_share);
+  EXPECT_EQ(with.rmse, alone.rmse);
+  EXPECT_EQ(with.constraint, alone.constraint);
+  EXPECT_EQ(with.weakest, alone.weakest);
+  EXPECT_GT(with.inlier_share, 0.9);
+  // Normals of another index, or fitted to another number of neighbours, are not used.
+  const PointIndex other(test::street_sweep(truth, 3));
+  SurfaceNormals foreign(other, icp.normal_neighbours), coarser(target, 30);
+  EXPECT_EQ(registration_fit(source, target, shared, {}, &foreign).rmse, alone.rmse);
+  EXPECT_EQ(registration_fit(source, target, shared, {}, &coarser).constraint, alone.constraint);
 }
 
 TEST(FitQuality, AMotionSlidAlongTheWallsIsPoor) {
