@@ -132,7 +132,8 @@ Indices in_domain(const core::Points& points, const InferenceOptions& options) {
 
 // How far (m) from a wanted point that a patch holds another wanted point may be and take its flow by
 // interpolation, seeding no patch of its own (below the clusters' 1.25 m linkage). Chosen on the validation sets
-// (kitti-like seed 12, KITTI drive 0005 sweeps 110-119), where it changes no score but saves a patch in twenty.
+// (kitti-like seed 12, KITTI drive 0005 sweeps 110-119), where it changes no score; on the Argoverse 2 sweeps it
+// saves 2 of 21 patches.
 constexpr double kPatchReach = 1.0;
 
 // The patch protocol (Protocol::kPatches).
@@ -167,9 +168,7 @@ void predict_patches(nn::FlowNet3D& model, const Frames& frames, const Inference
     // A wanted point within kPatchReach of a wanted point in a patch is not worth a patch of its own: the flow
     // of the points nearest it is interpolated to it below. The needed rows no patch holds, by cell of that side.
     const auto cell_of = [&pos1](std::int64_t i) {
-      return core::VoxelKey{static_cast<std::int64_t>(std::floor(pos1(i, 0) / kPatchReach)),
-                            static_cast<std::int64_t>(std::floor(pos1(i, 1) / kPatchReach)),
-                            static_cast<std::int64_t>(std::floor(pos1(i, 2) / kPatchReach))};
+      return core::voxel_of(pos1(i, 0), pos1(i, 1), pos1(i, 2), kPatchReach);
     };
     std::unordered_map<core::VoxelKey, Indices, core::VoxelHash> open_rows;
     for (std::int64_t i : rows) open_rows[cell_of(i)].push_back(i);
@@ -492,7 +491,8 @@ FlowPrediction predict_flow(nn::FlowNet3D& model, const core::FramePair& pair, c
   {
     std::vector<std::uint8_t> in_network(static_cast<std::size_t>(n1), 0);
     for (std::size_t i = 0; i < domain1.size(); ++i) {
-      if (!partial || input.wanted[i] == NetworkInput::kWanted || predicted[i]) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])])] = 1;
+      const bool network = !partial || input.wanted[i] == NetworkInput::kWanted || predicted[i];
+      if (network) in_network[static_cast<std::size_t>(keep1[static_cast<std::size_t>(domain1[i])])] = 1;
     }
     for (std::int64_t i = 0; i < n1; ++i) {
       if (!in_network[static_cast<std::size_t>(i)]) rest.push_back(i);

@@ -35,12 +35,10 @@ RegistrationFit registration_fit(const core::Points& source, const PointIndex& t
     if (m >= 0) matched.push_back(m);
   }
   std::optional<SurfaceNormals> own;
-  if (!(normals != nullptr && &normals->index() == &target &&
-        normals->neighbours() == std::max(3, options.normal_neighbours))) {
+  if (normals == nullptr || !normals->fits(target, options.normal_neighbours)) {
     normals = &own.emplace(target, options.normal_neighbours);
   }
   normals->prepare(matched);
-  const std::int64_t measured = rows;
   std::int64_t inliers = 0, with_normal = 0;
   double sum2 = 0;
   Eigen::Matrix3d surface = Eigen::Matrix3d::Zero();
@@ -53,7 +51,7 @@ RegistrationFit registration_fit(const core::Points& source, const PointIndex& t
       ++with_normal;
     }
   }
-  fit.inlier_share = static_cast<double>(inliers) / static_cast<double>(measured);
+  fit.inlier_share = static_cast<double>(inliers) / static_cast<double>(rows);
   fit.rmse = inliers > 0 ? std::sqrt(sum2 / static_cast<double>(inliers)) : 0.0;
   if (with_normal > 0) {
     surface /= static_cast<double>(with_normal);

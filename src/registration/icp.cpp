@@ -89,9 +89,7 @@ core::Points voxel_centroids(const core::Points& points, double size) {
   std::vector<Eigen::Vector3d> sums;
   std::vector<std::int64_t> counts;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    const core::VoxelKey key = {static_cast<std::int64_t>(std::floor(points(i, 0) / size)),
-                                             static_cast<std::int64_t>(std::floor(points(i, 1) / size)),
-                                             static_cast<std::int64_t>(std::floor(points(i, 2) / size))};
+    const core::VoxelKey key = core::voxel_of(points(i, 0), points(i, 1), points(i, 2), size);
     const auto [it, added] = slot.emplace(key, static_cast<std::int64_t>(sums.size()));
     if (added) {
       sums.emplace_back(Eigen::Vector3d::Zero());
@@ -124,8 +122,7 @@ RigidMotion icp_rigid_motion(const core::Points& source, const PointIndex& tree,
   std::optional<SurfaceNormals> own;
   SurfaceNormals* normals = nullptr;
   if (o.metric == IcpMetric::kPointToPlane) {
-    const bool shared = surface_normals != nullptr && &surface_normals->index() == &tree &&
-                        surface_normals->neighbours() == std::max(3, o.normal_neighbours);
+    const bool shared = surface_normals != nullptr && surface_normals->fits(tree, o.normal_neighbours);
     normals = shared ? surface_normals : &own.emplace(tree, o.normal_neighbours);
   }
   double limit = o.initial_distance;

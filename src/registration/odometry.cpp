@@ -20,10 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 using core::VoxelHash;
 using core::VoxelKey;
 
-VoxelKey key_of(const Eigen::Vector3d& p, double size) {
-  return {static_cast<std::int64_t>(std::floor(p.x() / size)), static_cast<std::int64_t>(std::floor(p.y() / size)),
-          static_cast<std::int64_t>(std::floor(p.z() / size))};
-}
+VoxelKey key_of(const Eigen::Vector3d& p, double size) { return core::voxel_of(p.x(), p.y(), p.z(), size); }
 
 // One point per voxel of side `size`: the first of the voxel's points (KISS-ICP keeps a real point, not a
 // centroid, so that thin structures stay where they are).

@@ -187,15 +187,27 @@ TEST(PredictFlow, ColourFeaturesFollowThePatchesAndAreRequiredWhenAskedFor) {
   EXPECT_THROW(data::parse_input_features("rgb", "features"), core::ConfigError);
 }
 
+// A pair with poses (frame 2 moved by `ego`) and 128-point patches under those poses: what a wanted mask needs.
+struct PosedPatches {
+  core::FramePair pair;
+  registration::RigidMotion ego;
+  InferenceOptions options;
+};
+
+PosedPatches posed_patches() {
+  PosedPatches c;
+  c.pair = moved_pair(600, 550, 21);
+  c.ego = test::yaw_motion(0.03f, Eigen::Vector3f(0.4f, -0.1f, 0.f));
+  c.pair.ego_motion = c.ego.matrix();
+  c.options.protocol = Protocol::kPatches;
+  c.options.num_points = 128;
+  c.options.ego.source = registration::EgoMotion::kPoses;
+  return c;
+}
+
 TEST(PredictFlow, AWantedMaskRunsTheNetworkThereAndGivesTheRestTheEgoFlow) {
   nn::FlowNet3D model = small_model();
-  core::FramePair pair = moved_pair(600, 550, 21);
-  const registration::RigidMotion ego = test::yaw_motion(0.03f, Eigen::Vector3f(0.4f, -0.1f, 0.f));
-  pair.ego_motion = ego.matrix();
-  InferenceOptions options;
-  options.protocol = Protocol::kPatches;
-  options.num_points = 128;
-  options.ego.source = registration::EgoMotion::kPoses;
+  auto [pair, ego, options] = posed_patches();
   NetworkInput input = network_input(pair, options);
   // The points with x < -2 are wanted: a corner of the frame, as a moving object would be.
   input.wanted.assign(input.domain1.size(), 0);
@@ -245,13 +257,7 @@ TEST(PredictFlow, AWantedMaskRunsTheNetworkThereAndGivesTheRestTheEgoFlow) {
 
 TEST(PredictFlow, APointWantedIfCoveredTakesTheNetworkFlowOnlyInsideAPatch) {
   nn::FlowNet3D model = small_model();
-  core::FramePair pair = moved_pair(600, 550, 21);
-  const registration::RigidMotion ego = test::yaw_motion(0.03f, Eigen::Vector3f(0.4f, -0.1f, 0.f));
-  pair.ego_motion = ego.matrix();
-  InferenceOptions options;
-  options.protocol = Protocol::kPatches;
-  options.num_points = 128;
-  options.ego.source = registration::EgoMotion::kPoses;
+  auto [pair, ego, options] = posed_patches();
   NetworkInput input = network_input(pair, options);
   // A wanted corner (x < -2); the rest is taken where the corner's patches (128 of 600 points, about 2 m across)
   // reach, and far from it (x > 1) no patch is seeded.

@@ -2,6 +2,7 @@
 /// The integer cell of a point on a grid of cubic voxels, and its hash: the voxel maps of the odometry, the voxel
 /// downsampling of ICP, the clustering grid and the patch covering share them.
 
+#include <cmath>
 #include <cstdint>
 #include <cstddef>
 #include <tuple>
@@ -13,6 +14,12 @@ struct VoxelKey {
   bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
   bool operator<(const VoxelKey& o) const { return std::tie(x, y, z) < std::tie(o.x, o.y, o.z); }
 };
+
+/// The voxel of side `size` holding the point (x, y, z).
+inline VoxelKey voxel_of(double x, double y, double z, double size) {
+  return {static_cast<std::int64_t>(std::floor(x / size)), static_cast<std::int64_t>(std::floor(y / size)),
+          static_cast<std::int64_t>(std::floor(z / size))};
+}
 
 struct VoxelHash {
   std::size_t operator()(const VoxelKey& k) const {

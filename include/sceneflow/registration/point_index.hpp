@@ -2,6 +2,7 @@
 /// A kd-tree over a point cloud for nearest-neighbour and radius queries, built once and shared by ICP runs
 /// and the cluster refinement, which query the same frame-2 cloud many times.
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -54,6 +55,10 @@ class SurfaceNormals {
 
   const PointIndex& index() const { return index_; }
   int neighbours() const { return neighbours_; }
+  /// Whether these are the normals of `index` fitted to `neighbours` points (at least 3), as a caller asks them.
+  bool fits(const PointIndex& index, int neighbours) const {
+    return &index_ == &index && neighbours_ == std::max(3, neighbours);
+  }
 
   /// Fits the normals of `indices` not fitted yet, in parallel.
   void prepare(const std::vector<std::int64_t>& indices);
